@@ -1,0 +1,48 @@
+# One entry point for set-up, tests and the main job. Every target creates the local
+# virtual environment on first use: torch's CPU wheel first, then the package.
+PYTHON ?= python3.11
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+export SDL_VIDEODRIVER ?= dummy
+export SDL_AUDIODRIVER ?= dummy
+export PYGAME_HIDE_SUPPORT_PROMPT ?= 1
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
+export WANDB_MODE ?= disabled
+export RAY_AUTH_MODE ?= disabled
+export RAY_USAGE_STATS_ENABLED ?= 0
+
+.PHONY: venv test test-fast test-slow run lint benchmarks clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet "torch==2.13.0"
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+## The whole test suite: the fast tier, then the tier that starts Ray.
+test: test-fast test-slow
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow" -q
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow -q
+
+## The main job: DreamerV2 and PPO over seeds on the embedded local Ray, quick budget.
+run: $(STAMP)
+	$(BIN)/python -m auv_ray.tune --sweep seeds --budget quick
+
+lint: $(STAMP)
+	$(BIN)/python -m ruff check auv_ray tests benchmarks
+
+benchmarks: $(STAMP)
+	$(BIN)/python benchmarks/env_step.py
+	$(BIN)/python benchmarks/dreamer_update.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis
