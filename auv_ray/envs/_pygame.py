@@ -1,0 +1,18 @@
+"""Lazy pygame import shared by the ego image and the scene renderer."""
+
+from __future__ import annotations
+
+import os
+from types import ModuleType
+
+
+def import_pygame() -> ModuleType:
+    """Import pygame on first use, without its banner, or fail with an install hint."""
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        import pygame
+    except ImportError as err:
+        raise ImportError(
+            "pygame is needed for image observations and rendering: pip install pygame"
+        ) from err
+    return pygame

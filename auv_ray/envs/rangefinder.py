@@ -1,0 +1,300 @@
+"""Exact 360-degree rangefinder: analytic ray-circle and ray-segment intersections in numpy.
+
+The sensor casts ``n_rays`` rays from the own vessel's position. Ray ``i`` points at body angle
+``-pi + (i + 1) * 2 * pi / n_rays`` (ray ``n_rays / 2 - 1`` dead ahead, the seam dead astern), i.e.
+world (NED) angle ``theta_i + psi``. Each ray reports the distance to the first obstacle boundary it
+meets within ``range_m``, or ``range_m`` when it meets none.
+
+Obstacles are the scene's static circles (intersected analytically, so a circle is a true circle
+and not gym-auv's 17-vertex ring) and the moving vessels' hull polygons (intersected edge by edge).
+Both are vectorised over rays x obstacles after a cheap prune: an obstacle whose enclosing circle
+lies entirely beyond ``range_m`` is skipped. Rays are fresh every call; there is no stale reading.
+
+Inside an obstacle: if the sensor lies inside (or on the boundary of) an obstacle, every ray reads
+0 m for that obstacle. gym-auv would instead report the exit point through the boundary; a sensor
+inside a hull is a collision, and 0 m says so on every ray.
+
+Obstacle velocity (thesis ``v_y``): for a ray that hits a moving vessel, the vessel's **absolute**
+NED velocity (not relative to the own vessel, as in gym-auv) is projected on the ray. The radial
+component is positive when the obstacle moves toward the sensor along the ray; the lateral
+component is positive toward the ray's left-to-right normal ``(-sin, cos)`` of the world ray angle,
+as gym-auv's component 0. Static circles read 0 for both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from auv_ray.envs.scene import Scene
+
+COLLISION_DISTANCE_M = 1.255  # own vessel width [m]: a ray closer than this is a collision
+
+
+@dataclass(frozen=True)
+class RangefinderReading:
+    """One sweep of the rangefinder; arrays are indexed by ray."""
+
+    distances_m: np.ndarray  # [n_rays] distance to the first boundary hit, range_m if none [m]
+    radial_speed_mps: np.ndarray  # [n_rays] hit obstacle speed toward the sensor (v_y) [m/s]
+    lateral_speed_mps: np.ndarray  # [n_rays] hit obstacle's speed across the ray [m/s]
+    hit_index: np.ndarray  # [n_rays] int, -1 none; index into circles, then N + vessel index
+
+
+def ray_angles(n_rays: int) -> np.ndarray:
+    """Body-frame ray angles [rad]: ray i at -pi + (i + 1) * 2 * pi / n_rays."""
+    return -np.pi + (np.arange(n_rays) + 1.0) * (2.0 * np.pi / n_rays)
+
+
+class Rangefinder:
+    """Casts ``n_rays`` rays of length ``range_m`` around the own vessel and reports exact hits."""
+
+    def __init__(self, n_rays: int = 256, range_m: float = 150.0):
+        if int(n_rays) != n_rays or n_rays < 1:
+            raise ValueError(f"rangefinder n_rays must be a positive integer, got {n_rays!r}")
+        if not np.isfinite(range_m) or range_m <= 0.0:
+            raise ValueError(
+                f"rangefinder range_m must be a positive finite number, got {range_m!r}"
+            )
+        self.n_rays = int(n_rays)
+        self.range_m = float(range_m)
+        self.ray_angles_body_rad = ray_angles(self.n_rays)
+        self._cos_body = np.cos(self.ray_angles_body_rad)
+        self._sin_body = np.sin(self.ray_angles_body_rad)
+
+    def ray_directions_ned(self, heading_rad: float) -> np.ndarray:
+        """[n_rays, 2] unit ray directions in NED for a vessel heading ``heading_rad``."""
+        c, s = np.cos(heading_rad), np.sin(heading_rad)
+        return np.stack(
+            (self._cos_body * c - self._sin_body * s, self._sin_body * c + self._cos_body * s),
+            axis=1,
+        )
+
+    def measure(self, scene: Scene) -> RangefinderReading:
+        """Cast every ray against the scene's circles and vessel hulls."""
+        position_m = np.asarray(scene.position_m, dtype=float)
+        dirs_R_2 = self.ray_directions_ned(float(scene.heading_rad))
+        n_circles = len(scene.circle_radii_m)
+
+        best_m = np.full(self.n_rays, self.range_m)
+        best_index = np.full(self.n_rays, -1, dtype=np.int64)
+
+        circle_ids = _circles_in_range(
+            scene.circle_centers_m, scene.circle_radii_m, position_m, self.range_m
+        )
+        if circle_ids.size:
+            t_R_C = _ray_circle_distances(
+                dirs_R_2,
+                scene.circle_centers_m[circle_ids] - position_m,
+                scene.circle_radii_m[circle_ids],
+            )
+            _take_closer(best_m, best_index, t_R_C, circle_ids)
+
+        hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
+        vessel_ids = _polygons_in_range(hulls, position_m, self.range_m)
+        if vessel_ids.size:
+            t_R_V = _ray_polygon_distances(dirs_R_2, hulls[vessel_ids] - position_m)
+            _take_closer(best_m, best_index, t_R_V, vessel_ids + n_circles)
+
+        radial_mps = np.zeros(self.n_rays)
+        lateral_mps = np.zeros(self.n_rays)
+        vessel_hit = best_index >= n_circles
+        if vessel_hit.any():
+            v_H_2 = np.asarray(scene.vessel_velocities_mps, dtype=float)[
+                best_index[vessel_hit] - n_circles
+            ]
+            d_H_2 = dirs_R_2[vessel_hit]
+            radial_mps[vessel_hit] = -(d_H_2[:, 0] * v_H_2[:, 0] + d_H_2[:, 1] * v_H_2[:, 1])
+            lateral_mps[vessel_hit] = -d_H_2[:, 1] * v_H_2[:, 0] + d_H_2[:, 0] * v_H_2[:, 1]
+        return RangefinderReading(
+            distances_m=best_m,
+            radial_speed_mps=radial_mps,
+            lateral_speed_mps=lateral_mps,
+            hit_index=best_index,
+        )
+
+
+def _take_closer(best_m, best_index, t_R_O, obstacle_ids) -> None:
+    """Update the per-ray minimum in place with candidate distances ``t_R_O`` (inf = miss)."""
+    j_R = np.argmin(t_R_O, axis=1)
+    t_R = t_R_O[np.arange(t_R_O.shape[0]), j_R]
+    closer = t_R < best_m
+    best_m[closer] = t_R[closer]
+    best_index[closer] = obstacle_ids[j_R[closer]]
+
+
+def _circles_in_range(centers_m, radii_m, position_m, range_m) -> np.ndarray:
+    """Indices of circles whose boundary may lie within ``range_m`` of the sensor."""
+    if len(radii_m) == 0:
+        return np.zeros(0, dtype=np.int64)
+    rel = np.asarray(centers_m, dtype=float) - position_m
+    dist = np.sqrt(rel[:, 0] ** 2 + rel[:, 1] ** 2)
+    return np.flatnonzero(dist - np.asarray(radii_m, dtype=float) <= range_m)
+
+
+def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
+    """Indices of hulls whose enclosing circle (vertex mean, max vertex distance) reaches the sensor's range."""
+    if hulls_M_K_2.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    centers = hulls_M_K_2.mean(axis=1)
+    radii = np.sqrt(((hulls_M_K_2 - centers[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
+    dist = np.sqrt(((centers - position_m) ** 2).sum(axis=1))
+    return np.flatnonzero(dist - radii <= range_m)
+
+
+def _ray_circle_distances(dirs_R_2, rel_C_2, radii_C) -> np.ndarray:
+    """[R, C] distance along each ray to each circle boundary (sensor at the origin), inf if missed.
+
+    A sensor inside or on a circle reads 0 on every ray for that circle. The near root is computed
+    in the cancellation-free form ``(|c|^2 - r^2) / (t_ca + sqrt(r^2 - p^2))``.
+    """
+    rx, ry = rel_C_2[:, 0], rel_C_2[:, 1]
+    dist_C = np.sqrt(rx * rx + ry * ry)
+    dx, dy = dirs_R_2[:, 0:1], dirs_R_2[:, 1:2]
+    t_ca = dx * rx + dy * ry  # [R, C] along-ray distance to the closest approach
+    perp = dx * ry - dy * rx  # [R, C] signed miss distance of the ray's line
+    disc = (radii_C - np.abs(perp)) * (radii_C + np.abs(perp))
+    power_C = (dist_C - radii_C) * (dist_C + radii_C)  # |c|^2 - r^2 > 0 outside
+    hit = (disc >= 0.0) & (t_ca > 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = power_C / (t_ca + np.sqrt(np.maximum(disc, 0.0)))
+    t = np.where(hit, t, np.inf)
+    inside_C = dist_C <= radii_C
+    if inside_C.any():
+        t[:, inside_C] = 0.0
+    return t
+
+
+def _ray_polygon_distances(dirs_R_2, hulls_V_K_2) -> np.ndarray:
+    """[R, V] distance along each ray to each polygon's boundary (sensor at the origin), inf if missed.
+
+    Every edge is intersected exactly (vertices inclusive, so grazing a corner is a hit); an edge
+    collinear with a ray reports its nearest point in front of the sensor. A sensor inside or on a
+    polygon reads 0 on every ray for that polygon.
+    """
+    n_v, n_k = hulls_V_K_2.shape[:2]
+    a_S_2 = hulls_V_K_2.reshape(-1, 2)
+    b_S_2 = np.roll(hulls_V_K_2, -1, axis=1).reshape(-1, 2)
+    ex, ey = b_S_2[:, 0] - a_S_2[:, 0], b_S_2[:, 1] - a_S_2[:, 1]
+    ax, ay = a_S_2[:, 0], a_S_2[:, 1]
+    dx, dy = dirs_R_2[:, 0:1], dirs_R_2[:, 1:2]
+
+    denom = dx * ey - dy * ex  # [R, S] cross(d, e)
+    num_t = ax * ey - ay * ex  # [S] cross(a, e)
+    num_u = ax * dy - ay * dx  # [R, S] cross(a, d)
+    edge_len_S = np.sqrt(ex * ex + ey * ey)
+    parallel = np.abs(denom) <= 1e-12 * edge_len_S
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = num_t / denom
+        u = num_u / denom
+    hit = (~parallel) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+    t = np.where(hit, t, np.inf)
+
+    if parallel.any():
+        t = np.where(parallel, _collinear_distance(dx, dy, a_S_2, b_S_2, num_u, edge_len_S), t)
+
+    t_R_V = t.reshape(-1, n_v, n_k).min(axis=2)
+    inside_V = _origin_inside(hulls_V_K_2)
+    if inside_V.any():
+        t_R_V[:, inside_V] = 0.0
+    return t_R_V
+
+
+def _collinear_distance(dx, dy, a_S_2, b_S_2, num_u, edge_len_S) -> np.ndarray:
+    """[R, S] nearest in-front distance to an edge lying on the ray's line, inf otherwise."""
+    on_line = np.abs(num_u) <= 1e-9 * np.maximum(edge_len_S, 1.0)
+    ta = dx * a_S_2[:, 0] + dy * a_S_2[:, 1]
+    tb = dx * b_S_2[:, 0] + dy * b_S_2[:, 1]
+    lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+    t = np.where(lo >= 0.0, lo, np.where(hi >= 0.0, 0.0, np.inf))
+    return np.where(on_line, t, np.inf)
+
+
+def _origin_inside(hulls_V_K_2) -> np.ndarray:
+    """[V] bool: the origin lies inside or on each polygon (even-odd rule plus an on-edge check)."""
+    a = hulls_V_K_2
+    b = np.roll(hulls_V_K_2, -1, axis=1)
+    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
+    straddle = (ay > 0.0) != (by > 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x_cross = ax + (bx - ax) * (0.0 - ay) / (by - ay)
+    crossings = (straddle & (x_cross > 0.0)).sum(axis=1)
+    inside = (crossings % 2) == 1
+    cross = ax * by - ay * bx  # zero when the origin is on the edge's line
+    within = (ax * bx + ay * by) <= 0.0  # origin between a and b along that line
+    on_edge = ((np.abs(cross) <= 1e-12 * np.maximum(1.0, np.abs(ax) + np.abs(bx))) & within).any(
+        axis=1
+    )
+    return inside | on_edge
+
+
+def hull_overlap(scene: Scene) -> bool:
+    """True when the own hull polygon intersects (or touches) any circle or vessel hull."""
+    own_K_2 = np.asarray(scene.own_hull_m, dtype=float)
+    own_center = own_K_2.mean(axis=0)
+    own_radius = float(np.sqrt(((own_K_2 - own_center) ** 2).sum(axis=1)).max())
+
+    radii = np.asarray(scene.circle_radii_m, dtype=float)
+    if radii.size:
+        centers = np.asarray(scene.circle_centers_m, dtype=float)
+        near = np.sqrt(((centers - own_center) ** 2).sum(axis=1)) <= radii + own_radius
+        if near.any() and _polygon_touches_circles(own_K_2, centers[near], radii[near]):
+            return True
+
+    hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
+    if hulls.shape[0]:
+        near = _polygons_in_range(hulls, own_center, own_radius)
+        for hull_K_2 in hulls[near]:
+            if _polygons_touch(own_K_2, hull_K_2):
+                return True
+    return False
+
+
+def _polygon_touches_circles(poly_K_2, centers_C_2, radii_C) -> bool:
+    """Any circle whose centre is inside the polygon or within its radius of an edge."""
+    a = poly_K_2[None, :, :]
+    e = np.roll(poly_K_2, -1, axis=0)[None, :, :] - a
+    w = centers_C_2[:, None, :] - a  # [C, K, 2]
+    e_sq = np.maximum((e**2).sum(axis=2), 1e-300)
+    s = np.clip((w * e).sum(axis=2) / e_sq, 0.0, 1.0)
+    closest = w - s[..., None] * e
+    edge_dist_C = np.sqrt((closest**2).sum(axis=2)).min(axis=1)
+    if (edge_dist_C <= radii_C).any():
+        return True
+    inside_C = _origin_inside(poly_K_2[None, :, :] - centers_C_2[:, None, :])
+    return bool(inside_C.any())
+
+
+def _polygons_touch(p_K_2, q_J_2) -> bool:
+    """Two simple polygons intersect: some pair of edges meets, or one holds the other's vertex."""
+    pa, pb = p_K_2, np.roll(p_K_2, -1, axis=0)
+    qa, qb = q_J_2, np.roll(q_J_2, -1, axis=0)
+
+    def orient(o, a, b):
+        return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
+            b[..., 0] - o[..., 0]
+        )
+
+    P1, P2 = pa[:, None, :], pb[:, None, :]
+    Q1, Q2 = qa[None, :, :], qb[None, :, :]
+    d1 = orient(Q1, Q2, P1)
+    d2 = orient(Q1, Q2, P2)
+    d3 = orient(P1, P2, Q1)
+    d4 = orient(P1, P2, Q2)
+    proper = (d1 * d2 <= 0.0) & (d3 * d4 <= 0.0)
+    # exclude collinear-but-disjoint edges: all four orientations zero needs an overlap check
+    collinear = (d1 == 0.0) & (d2 == 0.0) & (d3 == 0.0) & (d4 == 0.0)
+    if collinear.any():
+        overlap = (
+            (np.minimum(P1[..., 0], P2[..., 0]) <= np.maximum(Q1[..., 0], Q2[..., 0]))
+            & (np.minimum(Q1[..., 0], Q2[..., 0]) <= np.maximum(P1[..., 0], P2[..., 0]))
+            & (np.minimum(P1[..., 1], P2[..., 1]) <= np.maximum(Q1[..., 1], Q2[..., 1]))
+            & (np.minimum(Q1[..., 1], Q2[..., 1]) <= np.maximum(P1[..., 1], P2[..., 1]))
+        )
+        proper = np.where(collinear, overlap, proper)
+    if proper.any():
+        return True
+    if _origin_inside((q_J_2 - p_K_2[0])[None])[0]:
+        return True
+    return bool(_origin_inside((p_K_2 - q_J_2[0])[None])[0])
