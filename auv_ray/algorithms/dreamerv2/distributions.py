@@ -1,0 +1,133 @@
+"""Action and latent distributions used by DreamerV2 (official code, `common/dists.py`).
+
+* :class:`OneHotStraightThrough` — categorical over the last axis whose samples are one-hot vectors
+  with straight-through gradients, ``sample = onehot + probs − sg(probs)`` (DreamerV2 paper §2.1,
+  Algorithm 1). Used for the 32×32 discrete latents and for discrete actions.
+* :class:`TruncatedNormalActor` — the continuous-action distribution of DreamerV2 (``trunc_normal``):
+  a Normal truncated to [−1, 1] with ``loc = tanh(raw_loc)`` and
+  ``scale = 2·sigmoid(raw_scale / 2) + min_std``; reparameterised samples clipped to
+  [−1 + 1e−6, 1 − 1e−6] with a straight-through gradient. Independent over the action dimensions.
+
+Every random draw takes an explicit ``torch.Generator`` so that the same seed gives the same result.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+_CLIP_EPS = 1e-6
+
+
+class OneHotStraightThrough:
+    """Categorical distribution over the last axis of ``logits`` with one-hot straight-through samples.
+
+    Args:
+        logits: unnormalised log-probabilities ``[..., classes]``.
+    """
+
+    def __init__(self, logits: torch.Tensor):
+        self.logits = logits
+        self.log_probs = F.log_softmax(logits, dim=-1)
+        self.probs = self.log_probs.exp()
+
+    def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
+        """One-hot sample whose gradient is the gradient of ``probs`` (straight-through)."""
+        uniform = torch.rand(
+            self.logits.shape, generator=generator, device=self.logits.device, dtype=self.logits.dtype
+        )
+        gumbel = -torch.log(-torch.log(uniform.clamp(1e-20, 1.0 - 1e-7)))
+        index = torch.argmax(self.logits.detach() + gumbel, dim=-1)
+        return self._straight_through(index)
+
+    def mode(self) -> torch.Tensor:
+        """One-hot of the most likely class, also with a straight-through gradient (official code)."""
+        return self._straight_through(torch.argmax(self.logits.detach(), dim=-1))
+
+    def _straight_through(self, index: torch.Tensor) -> torch.Tensor:
+        one_hot = F.one_hot(index, self.logits.shape[-1]).to(self.probs.dtype)
+        return one_hot + self.probs - self.probs.detach()
+
+    def log_prob(self, one_hot: torch.Tensor) -> torch.Tensor:
+        """Log-probability of one-hot values ``[..., classes]``; returns ``[...]``."""
+        return (one_hot * self.log_probs).sum(-1)
+
+    def entropy(self) -> torch.Tensor:
+        """Entropy ``[...]`` in nats."""
+        return -(self.probs * self.log_probs).sum(-1)
+
+
+def categorical_kl(lhs_logits: torch.Tensor, rhs_logits: torch.Tensor) -> torch.Tensor:
+    """KL(lhs ‖ rhs) of categoricals over the last axis, summed over the latent axis before it.
+
+    Args:
+        lhs_logits, rhs_logits: ``[..., stoch, classes]``.
+    Returns:
+        ``[...]``: KL of Independent(OneHotCategorical, 1) distributions (summed over ``stoch``).
+    """
+    lhs_log_probs = F.log_softmax(lhs_logits, dim=-1)
+    rhs_log_probs = F.log_softmax(rhs_logits, dim=-1)
+    return (lhs_log_probs.exp() * (lhs_log_probs - rhs_log_probs)).sum((-2, -1))
+
+
+def _normal_cdf(x: torch.Tensor) -> torch.Tensor:
+    return torch.special.ndtr(x)
+
+
+class TruncatedNormalActor:
+    """Normal truncated to [−1, 1], independent over the last (action) axis.
+
+    Args:
+        raw: actor-network output ``[..., 2·action_dim]``: first half the raw location, second half
+            the raw scale.
+        min_std: lower bound added to the scale (official ``min_std = 0.1``).
+        init_std: offset added to the raw scale before the sigmoid (official ``init_std = 0``).
+    """
+
+    low = -1.0
+    high = 1.0
+
+    def __init__(self, raw: torch.Tensor, min_std: float = 0.1, init_std: float = 0.0):
+        raw_loc, raw_scale = raw.chunk(2, dim=-1)
+        self.loc = torch.tanh(raw_loc)
+        self.scale = 2.0 * torch.sigmoid((raw_scale + init_std) / 2.0) + min_std
+        self._alpha = (self.low - self.loc) / self.scale
+        self._beta = (self.high - self.loc) / self.scale
+        self._cdf_alpha = _normal_cdf(self._alpha)
+        self._z = (_normal_cdf(self._beta) - self._cdf_alpha).clamp_min(1e-8)
+
+    def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
+        """Reparameterised sample by inverse CDF, clipped inside (−1, 1) with straight-through."""
+        uniform = torch.rand(
+            self.loc.shape, generator=generator, device=self.loc.device, dtype=self.loc.dtype
+        )
+        u = (self._cdf_alpha + uniform * self._z).clamp(1e-7, 1.0 - 1e-7)
+        value = self.loc + self.scale * torch.special.ndtri(u)
+        clipped = value.clamp(self.low + _CLIP_EPS, self.high - _CLIP_EPS)
+        return value - value.detach() + clipped.detach()
+
+    def mode(self) -> torch.Tensor:
+        """Most likely action: the location (always inside [−1, 1] because of the tanh)."""
+        return self.loc
+
+    def log_prob(self, value: torch.Tensor) -> torch.Tensor:
+        """Log-density summed over the action axis; returns ``[...]``."""
+        standard = (value - self.loc) / self.scale
+        log_density = -0.5 * standard.square() - _LOG_SQRT_2PI - self.scale.log() - self._z.log()
+        return log_density.sum(-1)
+
+    def entropy(self) -> torch.Tensor:
+        """Analytic entropy summed over the action axis; returns ``[...]``."""
+        pdf_alpha = torch.exp(-0.5 * self._alpha.square()) / math.sqrt(2.0 * math.pi)
+        pdf_beta = torch.exp(-0.5 * self._beta.square()) / math.sqrt(2.0 * math.pi)
+        per_dim = (
+            _LOG_SQRT_2PI
+            + 0.5
+            + self.scale.log()
+            + self._z.log()
+            + (self._alpha * pdf_alpha - self._beta * pdf_beta) / (2.0 * self._z)
+        )
+        return per_dim.sum(-1)

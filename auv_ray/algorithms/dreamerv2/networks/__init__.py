@@ -1,0 +1,1 @@
+"""DreamerV2 network building blocks: MLPs, the RSSM, the multi-modal encoder/decoder and heads."""

@@ -1,0 +1,81 @@
+"""Multi-modal observation decoder (official ``common/nets.py::Decoder``).
+
+Images: Linear(features → 32·d) → 1×1 map → ConvTranspose2d kernels 5, 5, 6, 6, stride 2, depths
+4d, 2d, d, C with ELU between (1 → 5 → 13 → 30 → 64), split back into the image keys. Predictions are
+the means of unit-variance Normals in the preprocessed space [−0.5, 0.5], returned HWC. Vectors: an
+ELU MLP trunk shared by all vector keys and one linear output layer per key.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from auv_ray.algorithms.dreamerv2.networks.encoder import split_keys
+from auv_ray.algorithms.dreamerv2.networks.mlp import MLP
+
+DECONV_KERNELS = (5, 5, 6, 6)
+
+
+def deconv_output_size() -> int:
+    """Spatial size produced by the decoder's transposed convolutions from a 1×1 map."""
+    size = 1
+    for kernel in DECONV_KERNELS:
+        size = (size - 1) * 2 + kernel
+    return size
+
+
+class MultiDecoder(nn.Module):
+    """Decodes features ``[N, feature_dim]`` into a dict of per-key means ``[N, ...]``."""
+
+    def __init__(
+        self,
+        feature_dim: int,
+        shapes: dict[str, tuple[int, ...]],
+        cnn_depth: int,
+        mlp_units: int,
+        mlp_layers: int,
+    ):
+        super().__init__()
+        self.shapes = dict(shapes)
+        self.image_keys, self.vector_keys = split_keys(shapes)
+        self.cnn_in: nn.Linear | None = None
+        self.cnn: nn.Sequential | None = None
+        self.mlp: MLP | None = None
+        self.vector_out = nn.ModuleDict()
+        if self.image_keys:
+            height, width = shapes[self.image_keys[0]][:2]
+            if (height, width) != (deconv_output_size(),) * 2:
+                raise ValueError(
+                    f"the image decoder produces {deconv_output_size()}×{deconv_output_size()} "
+                    f"images; observation images are {height}×{width}"
+                )
+            channels = sum(shapes[k][2] for k in self.image_keys)
+            self.cnn_in = nn.Linear(feature_dim, 32 * cnn_depth)
+            depths = [4 * cnn_depth, 2 * cnn_depth, cnn_depth, channels]
+            layers: list[nn.Module] = []
+            in_channels = 32 * cnn_depth
+            for index, (kernel, out_channels) in enumerate(zip(DECONV_KERNELS, depths, strict=True)):
+                layers.append(nn.ConvTranspose2d(in_channels, out_channels, kernel, stride=2))
+                if index < len(DECONV_KERNELS) - 1:
+                    layers.append(nn.ELU())
+                in_channels = out_channels
+            self.cnn = nn.Sequential(*layers)
+        if self.vector_keys:
+            self.mlp = MLP(feature_dim, mlp_units, mlp_layers)
+            for key in self.vector_keys:
+                self.vector_out[key] = nn.Linear(self.mlp.out_dim, shapes[key][0])
+
+    def forward(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
+        out: dict[str, torch.Tensor] = {}
+        if self.cnn is not None:
+            x = self.cnn_in(features).unsqueeze(-1).unsqueeze(-1)
+            image_NHWC = self.cnn(x).permute(0, 2, 3, 1)
+            sizes = [self.shapes[k][2] for k in self.image_keys]
+            for key, part in zip(self.image_keys, image_NHWC.split(sizes, dim=-1), strict=True):
+                out[key] = part
+        if self.mlp is not None:
+            trunk = self.mlp(features)
+            for key in self.vector_keys:
+                out[key] = self.vector_out[key](trunk)
+        return out

@@ -1,0 +1,89 @@
+"""Multi-modal observation encoder (official ``common/nets.py::Encoder``).
+
+Image keys (3-D, HWC as the environment gives them, values in [0, 255]) are concatenated along
+channels, mapped to [−0.5, 0.5] (``x/255 − 0.5``) and passed through 4 × Conv2d(kernel 4,
+stride 2, 'valid') + ELU with depths d, 2d, 4d, 8d (64 → 31 → 14 → 6 → 2). Vector keys (1-D) are
+concatenated and passed through an ELU MLP. The embedding is concat(CNN features, MLP features).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from auv_ray.algorithms.dreamerv2.networks.mlp import MLP
+
+CNN_KERNELS = (4, 4, 4, 4)
+
+
+def split_keys(shapes: dict[str, tuple[int, ...]]) -> tuple[list[str], list[str]]:
+    """Image keys (3-D HWC shapes) and vector keys (1-D shapes); anything else is an error."""
+    image_keys, vector_keys = [], []
+    for key, shape in shapes.items():
+        if len(shape) == 3:
+            image_keys.append(key)
+        elif len(shape) == 1:
+            vector_keys.append(key)
+        else:
+            raise ValueError(
+                f"observation {key!r} has shape {shape}; DreamerV2 supports 1-D vectors and 3-D "
+                "HWC images only"
+            )
+    if image_keys:
+        spatial = {shapes[k][:2] for k in image_keys}
+        if len(spatial) != 1:
+            raise ValueError(f"all image observations must share height and width, got {spatial}")
+    return image_keys, vector_keys
+
+
+def preprocess_image(image: torch.Tensor) -> torch.Tensor:
+    """Pixel values in [0, 255] (uint8 or float) → float in [−0.5, 0.5]."""
+    return image.to(torch.float32) / 255.0 - 0.5
+
+
+def conv_output_size(size: int) -> int:
+    """Spatial size after the encoder's four 'valid' stride-2 convolutions."""
+    for kernel in CNN_KERNELS:
+        size = (size - kernel) // 2 + 1
+    return size
+
+
+class MultiEncoder(nn.Module):
+    """Encodes a dict of ``[N, ...]`` observations into ``[N, embed_dim]``."""
+
+    def __init__(
+        self, shapes: dict[str, tuple[int, ...]], cnn_depth: int, mlp_units: int, mlp_layers: int
+    ):
+        super().__init__()
+        self.image_keys, self.vector_keys = split_keys(shapes)
+        self.embed_dim = 0
+        self.cnn: nn.Sequential | None = None
+        self.mlp: MLP | None = None
+        if self.image_keys:
+            height, width = shapes[self.image_keys[0]][:2]
+            channels = sum(shapes[k][2] for k in self.image_keys)
+            layers: list[nn.Module] = []
+            in_channels = channels
+            for index, kernel in enumerate(CNN_KERNELS):
+                out_channels = 2**index * cnn_depth
+                layers += [nn.Conv2d(in_channels, out_channels, kernel, stride=2), nn.ELU()]
+                in_channels = out_channels
+            self.cnn = nn.Sequential(*layers)
+            out_h, out_w = conv_output_size(height), conv_output_size(width)
+            if out_h < 1 or out_w < 1:
+                raise ValueError(f"images of {height}×{width} are too small for the 4-layer CNN")
+            self.embed_dim += in_channels * out_h * out_w
+        if self.vector_keys:
+            vector_dim = sum(shapes[k][0] for k in self.vector_keys)
+            self.mlp = MLP(vector_dim, mlp_units, mlp_layers)
+            self.embed_dim += self.mlp.out_dim
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        parts = []
+        if self.cnn is not None:
+            image_NHWC = torch.cat([preprocess_image(obs[k]) for k in self.image_keys], dim=-1)
+            parts.append(self.cnn(image_NHWC.permute(0, 3, 1, 2)).flatten(1))
+        if self.mlp is not None:
+            vector = torch.cat([obs[k].to(torch.float32) for k in self.vector_keys], dim=-1)
+            parts.append(self.mlp(vector))
+        return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]

@@ -1,0 +1,167 @@
+"""Recurrent state-space model with discrete latents (official ``common/nets.py::EnsembleRSSM``).
+
+State: ``h`` ``[N, deter]`` (GRU state), ``z`` ``[N, stoch·classes]`` (flattened one-hot sample).
+Feature = concat(h, z).
+
+* img_step (prior): x = ELU(Linear(concat(z_{t−1}, a_{t−1}))); h_t = GRU(x, h_{t−1});
+  prior logits = Linear(ELU(Linear(h_t))).
+* obs_step (posterior): prev h, z, a multiplied by (1 − is_first) (reset to the zero initial state),
+  then img_step, then posterior logits = Linear(ELU(Linear(concat(h_t, embed_t)))). The posterior
+  conditions on the *current* h_t (the thesis eq. 2.22 writes h_{t−1}; the code uses h_t).
+* GRU cell: one Linear(3·deter) on concat(x, h) followed by LayerNorm, update bias −1.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
+
+
+class LayerNormGRUCell(nn.Module):
+    """DreamerV2's GRU cell: ``parts = LayerNorm(W·[x, h] + b)``; reset, cand, update = split(parts).
+
+    ``cand = tanh(σ(reset)·cand)``, ``update = σ(update − 1)``, ``h' = update·cand + (1 − update)·h``.
+    LayerNorm epsilon 1e-3 as Keras.
+    """
+
+    def __init__(self, input_dim: int, deter: int, update_bias: float = -1.0):
+        super().__init__()
+        self.deter = deter
+        self.linear = nn.Linear(input_dim + deter, 3 * deter)
+        self.norm = nn.LayerNorm(3 * deter, eps=1e-3)
+        self.update_bias = update_bias
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+        parts = self.norm(self.linear(torch.cat([x, h], dim=-1)))
+        reset, cand, update = parts.split(self.deter, dim=-1)
+        cand = torch.tanh(torch.sigmoid(reset) * cand)
+        update = torch.sigmoid(update + self.update_bias)
+        return update * cand + (1.0 - update) * h
+
+
+class RSSM(nn.Module):
+    """DreamerV2 RSSM with ``stoch`` categorical latents of ``classes`` classes each."""
+
+    def __init__(
+        self, embed_dim: int, action_dim: int, deter: int, hidden: int, stoch: int, classes: int
+    ):
+        super().__init__()
+        self.embed_dim = embed_dim
+        self.action_dim = action_dim
+        self.deter = deter
+        self.stoch = stoch
+        self.classes = classes
+        self.stoch_dim = stoch * classes
+        self.feature_dim = deter + self.stoch_dim
+        self.img_in = nn.Linear(self.stoch_dim + action_dim, hidden)
+        self.gru = LayerNormGRUCell(hidden, deter)
+        self.img_out = nn.Linear(deter, hidden)
+        self.img_dist = nn.Linear(hidden, self.stoch_dim)
+        self.obs_out = nn.Linear(deter + embed_dim, hidden)
+        self.obs_dist = nn.Linear(hidden, self.stoch_dim)
+
+    def initial_state(self, batch_size: int, device=None) -> dict[str, torch.Tensor]:
+        """All-zeros state (official V2; no learned initial state)."""
+        return {
+            "h": torch.zeros(batch_size, self.deter, device=device),
+            "z": torch.zeros(batch_size, self.stoch_dim, device=device),
+        }
+
+    @staticmethod
+    def features(h: torch.Tensor, z_flat: torch.Tensor) -> torch.Tensor:
+        """concat(h, flat z) ``[..., deter + stoch·classes]``."""
+        return torch.cat([h, z_flat], dim=-1)
+
+    def sample_latent(
+        self, logits_flat: torch.Tensor, sample: bool, generator: torch.Generator | None
+    ) -> torch.Tensor:
+        """Straight-through one-hot latent ``[N, stoch·classes]`` from flat logits."""
+        dist = OneHotStraightThrough(logits_flat.unflatten(-1, (self.stoch, self.classes)))
+        z = dist.sample(generator) if sample else dist.mode()
+        return z.flatten(-2)
+
+    def prior_logits(self, h: torch.Tensor) -> torch.Tensor:
+        """Flat prior logits ``[..., stoch·classes]`` from h_t."""
+        return self.img_dist(F.elu(self.img_out(h)))
+
+    def img_step(
+        self,
+        state: dict[str, torch.Tensor],
+        prev_action: torch.Tensor,
+        sample: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> dict[str, torch.Tensor]:
+        """One prior step: returns ``{"h", "z", "logits"}`` (logits flat ``[N, stoch·classes]``)."""
+        x = F.elu(self.img_in(torch.cat([state["z"], prev_action], dim=-1)))
+        h = self.gru(x, state["h"])
+        logits = self.prior_logits(h)
+        return {"h": h, "z": self.sample_latent(logits, sample, generator), "logits": logits}
+
+    def obs_step(
+        self,
+        state: dict[str, torch.Tensor],
+        prev_action: torch.Tensor,
+        embed: torch.Tensor,
+        is_first: torch.Tensor,
+        sample: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+        """One posterior step with reset; returns ``(posterior, prior)`` state dicts."""
+        keep = (1.0 - is_first.to(embed.dtype)).unsqueeze(-1)
+        state = {"h": state["h"] * keep, "z": state["z"] * keep}
+        prior = self.img_step(state, prev_action * keep, sample, generator)
+        logits = self.obs_dist(F.elu(self.obs_out(torch.cat([prior["h"], embed], dim=-1))))
+        post = {"h": prior["h"], "z": self.sample_latent(logits, sample, generator), "logits": logits}
+        return post, prior
+
+    def observe(
+        self,
+        embed_B_L: torch.Tensor,
+        prev_actions_B_L: torch.Tensor,
+        is_first_B_L: torch.Tensor,
+        state: dict[str, torch.Tensor] | None = None,
+        sample: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> dict[str, torch.Tensor]:
+        """Posterior scan over L; returns h ``[B, L, deter]``, z ``[B, L, stoch·classes]``,
+        ``post_logits`` / ``prior_logits`` ``[B, L, stoch·classes]``.
+
+        Mathematically identical to L calls of :meth:`obs_step`; the parts of the input layers
+        that depend only on known inputs (embed, actions) are computed for all steps at once, and
+        the prior logits (a function of h only) after the scan.
+        """
+        batch, length = embed_B_L.shape[:2]
+        if state is None:
+            state = self.initial_state(batch, embed_B_L.device)
+        keep_B_L = (1.0 - is_first_B_L.to(embed_B_L.dtype)).unsqueeze(-1)
+        actions_B_L = prev_actions_B_L * keep_B_L
+        stoch_dim = self.stoch_dim
+        w_img_in = self.img_in.weight
+        action_in_B_L = F.linear(actions_B_L, w_img_in[:, stoch_dim:], self.img_in.bias)
+        w_obs_out = self.obs_out.weight
+        embed_in_B_L = F.linear(embed_B_L, w_obs_out[:, self.deter:], self.obs_out.bias)
+        w_img_z = w_img_in[:, :stoch_dim]
+        w_obs_h = w_obs_out[:, : self.deter]
+        h, z = state["h"], state["z"]
+        hs, zs, post_logits = [], [], []
+        for t in range(length):
+            keep = keep_B_L[:, t]
+            h = h * keep
+            z = z * keep
+            x = F.elu(F.linear(z, w_img_z) + action_in_B_L[:, t])
+            h = self.gru(x, h)
+            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_in_B_L[:, t]))
+            z = self.sample_latent(logits, sample, generator)
+            hs.append(h)
+            zs.append(z)
+            post_logits.append(logits)
+        h_B_L = torch.stack(hs, dim=1)
+        return {
+            "h": h_B_L,
+            "z": torch.stack(zs, dim=1),
+            "post_logits": torch.stack(post_logits, dim=1),
+            "prior_logits": self.prior_logits(h_B_L),
+        }
