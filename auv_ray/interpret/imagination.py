@@ -1,0 +1,255 @@
+"""Pictures and numbers for world-model predictions against what really happened (thesis §5.2).
+
+Inputs are plain arrays for one episode window of ``C + H`` steps: the true observations, the
+decoded predictions (posterior reconstructions for the ``C`` context steps, open-loop imagination
+for the ``H`` steps after), and ``context`` = C. Outputs: a truth / prediction / error strip
+(PNG), an animated GIF of truth beside prediction, a dense-feature plot, per-step errors, and a
+summary of how the error grows with the horizon across episodes.
+
+Error definitions: ``image_mse`` is the mean over pixels and channels of the squared difference of
+the images scaled to [0, 1]; ``dense_mse`` is the mean over the dense features of the squared
+difference in the observation's own (scaled) units.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+STRIP_COLUMNS = 9  # time steps shown in a strip
+STRIP_SCALE = 3  # nearest-neighbour upscaling of each 64x64 frame
+GIF_SCALE = 4
+GIF_FRAME_MS = 250
+ERROR_GAIN = 4.0  # error images show min(1, gain * |truth - prediction|) (mean over channels)
+LABEL_HEIGHT_PX = 16
+ROW_LABEL_WIDTH_PX = 78
+BACKGROUND = (255, 255, 255)
+ERROR_FIELDS = ("step", "phase", "image_mse", "dense_mse")
+
+
+def per_step_errors(
+    true_images_T: np.ndarray | None,
+    pred_images_T: np.ndarray | None,
+    true_dense_T: np.ndarray | None,
+    pred_dense_T: np.ndarray | None,
+) -> dict[str, np.ndarray]:
+    """``image_mse [T]`` and ``dense_mse [T]`` (NaN where a modality is absent)."""
+    lengths = [len(a) for a in (true_images_T, true_dense_T) if a is not None]
+    if not lengths:
+        raise ValueError("need true images or true dense features to compute errors")
+    n_steps = lengths[0]
+    image_mse = np.full(n_steps, np.nan)
+    dense_mse = np.full(n_steps, np.nan)
+    if true_images_T is not None and pred_images_T is not None:
+        diff = (np.asarray(true_images_T, dtype=np.float64) - np.asarray(pred_images_T, dtype=np.float64)) / 255.0
+        image_mse = (diff**2).reshape(n_steps, -1).mean(axis=1)
+    if true_dense_T is not None and pred_dense_T is not None:
+        diff = np.asarray(true_dense_T, dtype=np.float64) - np.asarray(pred_dense_T, dtype=np.float64)
+        dense_mse = (diff**2).reshape(n_steps, -1).mean(axis=1)
+    return {"image_mse": image_mse, "dense_mse": dense_mse}
+
+
+def write_errors_csv(errors: dict[str, np.ndarray], context: int, path: Path) -> Path:
+    """One row per step: ``step, phase (context|imagined), image_mse, dense_mse``."""
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(ERROR_FIELDS)
+        for t in range(len(errors["image_mse"])):
+            writer.writerow(
+                [t, "context" if t < context else "imagined", _csv_float(errors["image_mse"][t]), _csv_float(errors["dense_mse"][t])]
+            )
+    return path
+
+
+def _csv_float(value: float) -> str:
+    return "" if not math.isfinite(value) else f"{value:.6g}"
+
+
+def strip_steps(n_steps: int, context: int, columns: int = STRIP_COLUMNS) -> list[int]:
+    """Readable subset of steps: the last context step, then evenly over the imagined horizon."""
+    if n_steps <= columns:
+        return list(range(n_steps))
+    start = max(context - 1, 0)
+    steps = np.unique(np.round(np.linspace(start, n_steps - 1, columns)).astype(int))
+    return [int(s) for s in steps]
+
+
+def error_image(true_HxWx3: np.ndarray, pred_HxWx3: np.ndarray) -> np.ndarray:
+    """|truth − prediction| as a heat image [H, W, 3] uint8 (black = equal, yellow = large)."""
+    import matplotlib
+
+    diff = np.abs(true_HxWx3.astype(np.float64) - pred_HxWx3.astype(np.float64)).mean(axis=-1) / 255.0
+    heat = matplotlib.colormaps["inferno"](np.clip(ERROR_GAIN * diff, 0.0, 1.0))[..., :3]
+    return (heat * 255).round().astype(np.uint8)
+
+
+def _upscale(image_HxWx3: np.ndarray, scale: int) -> Image.Image:
+    image = Image.fromarray(np.asarray(image_HxWx3, dtype=np.uint8))
+    return image.resize((image.width * scale, image.height * scale), Image.NEAREST)
+
+
+def image_strip(
+    true_images_T: np.ndarray,
+    pred_images_T: np.ndarray,
+    context: int,
+    path: Path,
+    columns: int = STRIP_COLUMNS,
+    scale: int = STRIP_SCALE,
+) -> Path:
+    """Rows truth / prediction / |error| at a subset of steps, each frame upscaled ``scale``×."""
+    steps = strip_steps(len(true_images_T), context, columns)
+    tile_h, tile_w = true_images_T.shape[1] * scale, true_images_T.shape[2] * scale
+    gap = 2
+    width = ROW_LABEL_WIDTH_PX + len(steps) * (tile_w + gap)
+    height = LABEL_HEIGHT_PX + 3 * (tile_h + gap)
+    canvas = Image.new("RGB", (width, height), BACKGROUND)
+    draw = ImageDraw.Draw(canvas)
+    for row, name in enumerate(("truth", "prediction", "|error|")):
+        draw.text((4, LABEL_HEIGHT_PX + row * (tile_h + gap) + tile_h // 2 - 6), name, fill=(0, 0, 0))
+    for column, t in enumerate(steps):
+        x = ROW_LABEL_WIDTH_PX + column * (tile_w + gap)
+        phase = "ctx" if t < context else f"+{t - context + 1}"
+        draw.text((x + 2, 2), f"t={t} ({phase})", fill=(0, 0, 0) if t < context else (170, 0, 0))
+        tiles = (true_images_T[t], pred_images_T[t], error_image(true_images_T[t], pred_images_T[t]))
+        for row, tile in enumerate(tiles):
+            canvas.paste(_upscale(tile, scale), (x, LABEL_HEIGHT_PX + row * (tile_h + gap)))
+    canvas.save(path)
+    return path
+
+
+def truth_vs_prediction_gif(
+    true_images_T: np.ndarray, pred_images_T: np.ndarray, context: int, path: Path, scale: int = GIF_SCALE
+) -> Path:
+    """Animated GIF: truth (left) beside prediction (right), a caption with step and phase."""
+    frames = []
+    tile_h, tile_w = true_images_T.shape[1] * scale, true_images_T.shape[2] * scale
+    for t in range(len(true_images_T)):
+        frame = Image.new("RGB", (2 * tile_w + 6, tile_h + LABEL_HEIGHT_PX), BACKGROUND)
+        frame.paste(_upscale(true_images_T[t], scale), (0, LABEL_HEIGHT_PX))
+        frame.paste(_upscale(pred_images_T[t], scale), (tile_w + 6, LABEL_HEIGHT_PX))
+        phase = "context (observed)" if t < context else f"imagined +{t - context + 1}"
+        ImageDraw.Draw(frame).text((4, 2), f"truth | prediction   t={t}  {phase}", fill=(0, 0, 0))
+        frames.append(frame)
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=GIF_FRAME_MS, loop=0)
+    return path
+
+
+def dense_plot(
+    true_dense_TxD: np.ndarray, pred_dense_TxD: np.ndarray, context: int, names: Sequence[str], path: Path
+) -> Path:
+    """One panel per dense feature: truth and prediction over time, context end marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n_features = true_dense_TxD.shape[1]
+    n_cols = min(4, n_features)
+    n_rows = math.ceil(n_features / n_cols)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.2 * n_cols, 2.4 * n_rows), dpi=90, squeeze=False)
+    steps = np.arange(len(true_dense_TxD))
+    for i, ax in enumerate(axes.flat):
+        if i >= n_features:
+            ax.axis("off")
+            continue
+        ax.plot(steps, true_dense_TxD[:, i], color="black", label="truth")
+        ax.plot(steps, pred_dense_TxD[:, i], color="tab:red", linestyle="--", label="prediction")
+        ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context")
+        ax.set_title(names[i] if i < len(names) else f"dense[{i}]", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    fig.supxlabel("step", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: int) -> dict[str, np.ndarray]:
+    """Per step across episodes: mean and std of each error, and how many episodes reached it."""
+    n_steps = max(len(e["image_mse"]) for e in errors_per_episode)
+    summary: dict[str, np.ndarray] = {"step": np.arange(n_steps)}
+    for name in ("image_mse", "dense_mse"):
+        table = np.full((len(errors_per_episode), n_steps), np.nan)
+        for row, errors in enumerate(errors_per_episode):
+            table[row, : len(errors[name])] = errors[name]
+        counts = np.isfinite(table).sum(axis=0)
+        with np.errstate(invalid="ignore"):
+            mean = np.where(counts > 0, np.nansum(table, axis=0) / np.maximum(counts, 1), np.nan)
+            var = np.where(counts > 0, np.nansum((table - mean) ** 2, axis=0) / np.maximum(counts, 1), np.nan)
+        summary[f"{name}_mean"] = mean
+        summary[f"{name}_std"] = np.sqrt(var)
+        summary["episodes"] = counts
+    summary["phase"] = np.array(["context" if t < context else "imagined" for t in range(n_steps)])
+    return summary
+
+
+def write_summary_csv(summary: dict[str, np.ndarray], path: Path) -> Path:
+    fields = ("step", "phase", "episodes", "image_mse_mean", "image_mse_std", "dense_mse_mean", "dense_mse_std")
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(fields)
+        for t in range(len(summary["step"])):
+            writer.writerow(
+                [
+                    int(summary["step"][t]),
+                    summary["phase"][t],
+                    int(summary["episodes"][t]),
+                    *(_csv_float(float(summary[f][t])) for f in fields[3:]),
+                ]
+            )
+    return path
+
+
+def plot_summary(summary: dict[str, np.ndarray], context: int, path: Path) -> Path:
+    """Mean error (± std across episodes) against step, image and dense side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), dpi=90)
+    for ax, name, title in zip(axes, ("image_mse", "dense_mse"), ("image MSE [0-1 scale]", "dense MSE"), strict=True):
+        mean, std = summary[f"{name}_mean"], summary[f"{name}_std"]
+        if np.isfinite(mean).any():
+            ax.plot(summary["step"], mean, color="tab:red")
+            ax.fill_between(summary["step"], np.maximum(mean - std, 0), mean + std, color="tab:red", alpha=0.2)
+        ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
+        ax.set_xlabel("step (imagination starts after the shaded context)")
+        ax.set_title(f"{title}, mean ± std over {int(summary['episodes'].max())} episodes", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def summary_markdown(summary: dict[str, np.ndarray], context: int, checkpoint: str) -> str:
+    """A few lines on how the error grows with the horizon."""
+    lines = [f"# Imagination error: `{checkpoint}`", ""]
+    n_steps = len(summary["step"])
+    marks = sorted({k for k in (1, 5, 10, 20, 30, n_steps - context) if 0 < k <= n_steps - context})
+    for name, label in (("image_mse", "Image MSE"), ("dense_mse", "Dense MSE")):
+        mean = summary[f"{name}_mean"]
+        if not np.isfinite(mean).any():
+            continue
+        ctx = float(np.nanmean(mean[:context])) if context else math.nan
+        at = ", ".join(f"+{k}: {mean[context + k - 1]:.4g}" for k in marks if np.isfinite(mean[context + k - 1]))
+        lines.append(f"- {label}: context (reconstruction) {ctx:.4g}; imagined {at}.")
+        last = mean[context:][np.isfinite(mean[context:])]
+        if last.size and ctx > 0:
+            lines.append(f"  At the last imagined step it is {last[-1] / ctx:.1f}× the context error.")
+    lines += [
+        f"- Episodes: {int(summary['episodes'].max())}; context {context} real steps, horizon {n_steps - context} imagined steps.",
+        "",
+        "![error over the horizon](error_vs_horizon.png)",
+        "",
+    ]
+    return "\n".join(lines)
