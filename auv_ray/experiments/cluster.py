@@ -1,0 +1,84 @@
+"""Starting or joining Ray: an embedded local instance by default, an existing cluster by address.
+
+An unreachable address fails fast: the GCS port is probed with a short socket timeout before
+``ray.init`` (which would otherwise retry for about a minute).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from typing import Any
+
+# Environment every Ray worker process gets (thread limits, headless pygame, no telemetry).
+WORKER_ENV_VARS = {
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "SDL_VIDEODRIVER": "dummy",
+    "SDL_AUDIODRIVER": "dummy",
+    "PYGAME_HIDE_SUPPORT_PROMPT": "1",
+    "RAY_USAGE_STATS_ENABLED": "0",
+}
+PROBE_TIMEOUT_S = 3.0
+DEFAULT_GCS_PORT = 6379
+
+
+class ClusterUnreachableError(ConnectionError):
+    """The Ray address given cannot be reached."""
+
+
+def parse_address(address: str) -> tuple[str, int]:
+    """(host, port) of a Ray address such as ``10.0.0.5:6379`` or ``ray://head:10001``."""
+    bare = address.split("://", 1)[-1].rstrip("/")
+    host, sep, port = bare.rpartition(":")
+    if not sep:
+        return bare, DEFAULT_GCS_PORT
+    if not port.isdigit() or not host:
+        raise ClusterUnreachableError(
+            f"cannot parse Ray address '{address}': expected HOST:PORT (e.g. 10.0.0.5:6379) "
+            "or ray://HOST:PORT"
+        )
+    return host, int(port)
+
+
+def probe_address(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+    """Raise :class:`ClusterUnreachableError` unless a TCP connection to ``address`` opens."""
+    host, port = parse_address(address)
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            return
+    except OSError as error:
+        raise ClusterUnreachableError(
+            f"Ray cluster at '{address}' is unreachable ({error.strerror or error}); "
+            "check --address / RAY_ADDRESS and that the head node is running"
+        ) from None
+
+
+def resolve_address(address: str | None) -> str | None:
+    """The cluster to join: ``address``, else ``$RAY_ADDRESS``, else None (start a local Ray)."""
+    return address or os.environ.get("RAY_ADDRESS") or None
+
+
+def start_ray(address: str | None, *, num_cpus: int | None = None) -> dict[str, Any]:
+    """Join ``address`` (probed first) or start a local Ray sized to the machine.
+
+    Returns the cluster's resources.
+    """
+    import ray
+
+    if ray.is_initialized():
+        return ray.cluster_resources()
+    runtime_env = {"env_vars": dict(WORKER_ENV_VARS)}
+    if address and address != "auto":
+        probe_address(address)
+    if address:
+        ray.init(address=address, runtime_env=runtime_env, logging_level="WARNING")
+    else:
+        os.environ.pop("RAY_ADDRESS", None)
+        ray.init(
+            num_cpus=num_cpus,
+            include_dashboard=False,
+            runtime_env=runtime_env,
+            logging_level="WARNING",
+        )
+    return ray.cluster_resources()

@@ -1,0 +1,26 @@
+"""DreamerV2 runs: a ``DreamerV2Config`` built from a sweep entry.
+
+The ``training`` section holds ``DreamerV2Config.training()`` keywords (model size, batch shape,
+learning rates, KL balancing, training ratio ...); ``model`` entries override single model
+settings in the RLModule's ``model_config``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config
+from auv_ray.experiments.algorithm_config import apply_plan
+from auv_ray.experiments.sweeps import ExperimentPlan
+
+ALGORITHM_CLASS = DreamerV2
+
+
+def build_config(
+    plan: ExperimentPlan, *, seed: Any, search_overrides: dict[str, Any] | None = None
+) -> DreamerV2Config:
+    """A ``DreamerV2Config`` for ``plan`` (``seed`` and overrides may be Tune search objects)."""
+    config = apply_plan(DreamerV2Config(), plan, seed=seed, search_overrides=search_overrides)
+    if plan.model:
+        config = config.rl_module(model_config=dict(plan.model))
+    return config

@@ -1,0 +1,38 @@
+"""The PPO baseline: an RLlib ``PPOConfig`` built from a sweep entry.
+
+RLlib's default encoder (an MLP) on the flat vector observation (dense + pooled rangefinder, as
+in Meyer et al.); the sweep files hold Meyer's hyperparameters. ``num_env_runners`` is always
+explicit (PPO's default of 2 remote runners never schedules on a 2-CPU machine) and ``lr`` is
+always set (RLlib's default 5e-5 barely learns).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from ray.rllib.algorithms.ppo import PPO, PPOConfig
+from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+
+from auv_ray.experiments.algorithm_config import apply_plan
+from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
+
+ALGORITHM_CLASS = PPO
+
+
+def build_config(
+    plan: ExperimentPlan, *, seed: Any, search_overrides: dict[str, Any] | None = None
+) -> PPOConfig:
+    """A ``PPOConfig`` for ``plan`` (``seed`` and overrides may be Tune search objects)."""
+    where = f"{plan.sweep}[{plan.budget}].algorithms.ppo"
+    if "lr" not in plan.training and "lr" not in plan.search_space:
+        raise SweepConfigError(f"'{where}.training.lr' must be set (RLlib's default is too small)")
+    fields = {f.name for f in dataclasses.fields(DefaultModelConfig)}
+    for key in plan.model:
+        if key not in fields:
+            raise SweepConfigError(
+                f"unknown key '{where}.model.{key}' (allowed: DefaultModelConfig fields such as "
+                "fcnet_hiddens, fcnet_activation, vf_share_layers)"
+            )
+    config = apply_plan(PPOConfig(), plan, seed=seed, search_overrides=search_overrides)
+    return config.rl_module(model_config=DefaultModelConfig(**plan.model))

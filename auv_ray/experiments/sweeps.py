@@ -1,0 +1,356 @@
+"""Sweep files: load a ``tune_configs/<name>.yaml``, validate it, and resolve a budget plus
+command-line overrides into explicit experiments and trials.
+
+A sweep file is plain YAML (see ``tune_configs/seeds.yaml`` for a commented example)::
+
+    description: one line
+    env: auv_ray/MovingObstacles-v0        # Gymnasium id
+    seeds: 5                               # seeds 0 .. N-1
+    checkpoint: {frequency: 10, num_to_keep: 3, at_end: true}
+    max_failures: 3                        # restarts of a failed trial from its last checkpoint
+    evaluation_episodes: 0                 # final evaluation of each trial's best checkpoint
+    algorithms:
+      ppo:
+        env_config: {...}                  # the env's JSON config
+        env_runners: {num_env_runners: 0}  # AlgorithmConfig.env_runners() keyword arguments
+        learners: {}                       # AlgorithmConfig.learners() keyword arguments
+        training: {lr: 2.0e-4}             # AlgorithmConfig.training() keyword arguments
+        reporting: {}                      # AlgorithmConfig.reporting() keyword arguments
+        model: {fcnet_hiddens: [64]}       # the RLModule's model_config
+        search_space: {lr: [1e-4, 3e-4]}   # grid over training keys
+    budgets:
+      quick: {seeds: 2, stop: {...}, algorithms: {ppo: {training: {...}}}}
+      full: {...}
+
+A budget is deep-merged over the top level, so it only states what differs. Every mistake
+(an unknown key, a value of the wrong kind) raises :class:`SweepConfigError` naming the dotted
+key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SWEEP_DIR = Path(__file__).resolve().parents[2] / "tune_configs"
+BUDGETS = ("quick", "full")
+ALGORITHMS = ("dreamerv2", "ppo")
+
+# Result keys a sweep may stop on (Tune stops a trial when any one is reached).
+STOP_KEYS = ("training_iteration", "time_total_s", "num_env_steps_sampled_lifetime")
+
+_TOP_KEYS = {
+    "description",
+    "env",
+    "seeds",
+    "checkpoint",
+    "max_failures",
+    "max_concurrent_trials",
+    "evaluation_episodes",
+    "stop",
+    "algorithms",
+    "budgets",
+}
+_BUDGET_KEYS = _TOP_KEYS - {"description", "env", "budgets"}
+_ALGORITHM_KEYS = (
+    "env_config",
+    "env_runners",
+    "learners",
+    "training",
+    "reporting",
+    "model",
+    "search_space",
+)
+_CHECKPOINT_KEYS = ("frequency", "num_to_keep", "at_end")
+_REQUIRED_TOP_KEYS = ("env", "algorithms", "budgets")
+
+
+class SweepConfigError(ValueError):
+    """A sweep file or an override is invalid; the message names the key and what is allowed."""
+
+
+@dataclass(frozen=True)
+class CheckpointPolicy:
+    """Periodic plus final checkpoints; the best ``num_to_keep`` by success rate are kept."""
+
+    frequency: int  # iterations between checkpoints
+    num_to_keep: int
+    at_end: bool = True
+
+
+@dataclass(frozen=True)
+class ExperimentPlan:
+    """One algorithm of a sweep at one budget: a single Tune experiment."""
+
+    sweep: str
+    budget: str
+    algorithm: str
+    env: str
+    env_config: dict[str, Any]
+    env_runners: dict[str, Any]
+    learners: dict[str, Any]
+    training: dict[str, Any]
+    reporting: dict[str, Any]
+    model: dict[str, Any]
+    search_space: dict[str, list[Any]]
+    seeds: tuple[int, ...]
+    stop: dict[str, float]
+    checkpoint: CheckpointPolicy
+    max_failures: int
+    max_concurrent_trials: int | None
+    evaluation_episodes: int
+
+    @property
+    def num_env_runners(self) -> int:
+        return int(self.env_runners.get("num_env_runners", 0))
+
+    def trials(self) -> list[dict[str, Any]]:
+        """The grid this experiment runs: one dict per trial with ``seed`` and the searched keys."""
+        keys = sorted(self.search_space)
+        points = itertools.product(*(self.search_space[k] for k in keys))
+        return [
+            {"seed": seed, **dict(zip(keys, point, strict=True))}
+            for point in points
+            for seed in self.seeds
+        ]
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """Every experiment of a sweep at one budget, plus where results go."""
+
+    name: str
+    budget: str
+    description: str
+    storage_path: str  # a local directory (absolute) or a URI such as s3://bucket/prefix
+    experiments: list[ExperimentPlan] = field(default_factory=list)
+
+    @property
+    def num_trials(self) -> int:
+        return sum(len(e.trials()) for e in self.experiments)
+
+
+def available_sweeps(sweep_dir: Path = SWEEP_DIR) -> list[str]:
+    """Names of the sweep files in ``sweep_dir`` (file stem = sweep name)."""
+    return sorted(p.stem for p in sweep_dir.glob("*.yaml"))
+
+
+def load_sweep_file(name: str, sweep_dir: Path = SWEEP_DIR) -> dict[str, Any]:
+    """Read the raw YAML of sweep ``name`` (a name in ``sweep_dir`` or a path to a file)."""
+    path = Path(name)
+    if path.suffix not in (".yaml", ".yml"):
+        path = sweep_dir / f"{name}.yaml"
+    if not path.is_file():
+        raise SweepConfigError(
+            f"unknown sweep '{name}': allowed are {', '.join(available_sweeps(sweep_dir))} "
+            f"or a path to a .yaml file"
+        )
+    with path.open() as f:
+        raw = yaml.safe_load(f)
+    if not isinstance(raw, dict):
+        raise SweepConfigError(f"sweep file {path} must hold a mapping at the top level")
+    return raw
+
+
+def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``override`` merged in recursively (override wins; neither is changed)."""
+    merged = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = deep_merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _check_keys(section: Any, allowed: tuple[str, ...] | set[str], where: str) -> dict[str, Any]:
+    if section is None:
+        return {}
+    if not isinstance(section, dict):
+        raise SweepConfigError(f"'{where}' must be a mapping, got {type(section).__name__}")
+    for key in section:
+        if key not in allowed:
+            raise SweepConfigError(
+                f"unknown key '{where}.{key}' (allowed: {', '.join(sorted(allowed))})"
+            )
+    return section
+
+
+def _positive_int(value: Any, where: str, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise SweepConfigError(f"'{where}' must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _resolve_stop(stop: Any, where: str) -> dict[str, float]:
+    stop = _check_keys(stop, STOP_KEYS, where)
+    if not stop:
+        raise SweepConfigError(f"'{where}' needs at least one of {', '.join(STOP_KEYS)}")
+    for key, value in stop.items():
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+            raise SweepConfigError(f"'{where}.{key}' must be a positive number, got {value!r}")
+    return dict(stop)
+
+
+def _resolve_checkpoint(section: Any, where: str) -> CheckpointPolicy:
+    section = _check_keys(section, _CHECKPOINT_KEYS, where)
+    frequency = _positive_int(section.get("frequency", 10), f"{where}.frequency")
+    keep = _positive_int(section.get("num_to_keep", 3), f"{where}.num_to_keep")
+    at_end = section.get("at_end", True)
+    if not isinstance(at_end, bool):
+        raise SweepConfigError(f"'{where}.at_end' must be true or false, got {at_end!r}")
+    return CheckpointPolicy(frequency=frequency, num_to_keep=keep, at_end=at_end)
+
+
+def _resolve_algorithm(name: str, section: Any, where: str) -> dict[str, Any]:
+    section = _check_keys(section, _ALGORITHM_KEYS, where)
+    resolved = {}
+    for key in _ALGORITHM_KEYS:
+        value = section.get(key) or {}
+        if not isinstance(value, dict):
+            raise SweepConfigError(f"'{where}.{key}' must be a mapping, got {value!r}")
+        resolved[key] = copy.deepcopy(value)
+    for key, values in resolved["search_space"].items():
+        if not isinstance(values, list) or not values:
+            raise SweepConfigError(
+                f"'{where}.search_space.{key}' must be a non-empty list of values, got {values!r}"
+            )
+        if key in resolved["training"]:
+            raise SweepConfigError(
+                f"'{where}.search_space.{key}' is also fixed in '{where}.training'; keep one"
+            )
+    if "num_env_runners" not in resolved["env_runners"]:
+        resolved["env_runners"]["num_env_runners"] = 0
+    return resolved
+
+
+def _validate_env_config(env_id: str, env_config: dict[str, Any], where: str) -> None:
+    """Check an auv_ray env config with the env's own validator (other envs are not checked)."""
+    if not env_id.startswith("auv_ray/"):
+        return
+    from auv_ray.envs.config import resolve_config
+    from auv_ray.experiments.environments import split_env_config
+
+    try:
+        resolve_config(split_env_config(env_config)[0])
+    except (KeyError, ValueError) as error:
+        raise SweepConfigError(f"'{where}': {error}") from None
+
+
+def resolve_sweep(
+    name: str,
+    budget: str = "quick",
+    *,
+    algorithms: list[str] | None = None,
+    num_seeds: int | None = None,
+    num_env_runners: int | None = None,
+    max_concurrent_trials: int | None = None,
+    storage_path: str | Path | None = None,
+    sweep_dir: Path = SWEEP_DIR,
+) -> SweepPlan:
+    """Resolve sweep ``name`` at ``budget`` with command-line overrides into a :class:`SweepPlan`.
+
+    ``algorithms`` restricts the sweep to some of its algorithms, ``num_seeds`` replaces the seed
+    count, ``num_env_runners`` replaces every algorithm's remote EnvRunner count.
+    """
+    raw = load_sweep_file(name, sweep_dir)
+    sweep_name = Path(name).stem
+    _check_keys(raw, _TOP_KEYS, sweep_name)
+    for key in _REQUIRED_TOP_KEYS:
+        if key not in raw:
+            raise SweepConfigError(f"sweep '{sweep_name}' lacks the required key '{key}'")
+    budgets = _check_keys(raw["budgets"], BUDGETS, f"{sweep_name}.budgets")
+    if budget not in BUDGETS:
+        raise SweepConfigError(f"unknown budget '{budget}' (allowed: {', '.join(BUDGETS)})")
+    if budget not in budgets:
+        raise SweepConfigError(
+            f"sweep '{sweep_name}' has no budget '{budget}' (it has: {', '.join(budgets)})"
+        )
+    budget_section = _check_keys(budgets[budget], _BUDGET_KEYS, f"{sweep_name}.budgets.{budget}")
+    merged = deep_merge({k: v for k, v in raw.items() if k != "budgets"}, budget_section)
+    where = f"{sweep_name}[{budget}]"
+
+    env_id = merged["env"]
+    if not isinstance(env_id, str) or not env_id:
+        raise SweepConfigError(f"'{where}.env' must be a Gymnasium id string, got {env_id!r}")
+    seeds = num_seeds if num_seeds is not None else merged.get("seeds", 1)
+    seeds = _positive_int(seeds, f"{where}.seeds")
+    stop = _resolve_stop(merged.get("stop"), f"{where}.stop")
+    checkpoint = _resolve_checkpoint(merged.get("checkpoint"), f"{where}.checkpoint")
+    max_failures = merged.get("max_failures", 3)
+    max_failures = _positive_int(max_failures, f"{where}.max_failures", minimum=0)
+    evaluation_episodes = merged.get("evaluation_episodes", 0)
+    evaluation_episodes = _positive_int(
+        evaluation_episodes, f"{where}.evaluation_episodes", minimum=0
+    )
+    concurrent = (
+        max_concurrent_trials
+        if max_concurrent_trials is not None
+        else merged.get("max_concurrent_trials")
+    )
+    if concurrent is not None:
+        concurrent = _positive_int(concurrent, f"{where}.max_concurrent_trials")
+
+    algorithm_sections = _check_keys(merged["algorithms"], ALGORITHMS, f"{where}.algorithms")
+    if not algorithm_sections:
+        raise SweepConfigError(f"'{where}.algorithms' names no algorithm ({', '.join(ALGORITHMS)})")
+    chosen = list(algorithm_sections) if algorithms is None else list(algorithms)
+    for algo in chosen:
+        if algo not in algorithm_sections:
+            raise SweepConfigError(
+                f"sweep '{sweep_name}' does not run '{algo}' "
+                f"(it runs: {', '.join(algorithm_sections)})"
+            )
+    if num_env_runners is not None and num_env_runners < 0:
+        raise SweepConfigError(f"--num-env-runners must be >= 0, got {num_env_runners}")
+
+    experiments = []
+    for algo in chosen:
+        section = _resolve_algorithm(algo, algorithm_sections[algo], f"{where}.algorithms.{algo}")
+        _validate_env_config(env_id, section["env_config"], f"{where}.algorithms.{algo}.env_config")
+        if num_env_runners is not None:
+            section["env_runners"]["num_env_runners"] = num_env_runners
+        experiments.append(
+            ExperimentPlan(
+                sweep=sweep_name,
+                budget=budget,
+                algorithm=algo,
+                env=env_id,
+                env_config=section["env_config"],
+                env_runners=section["env_runners"],
+                learners=section["learners"],
+                training=section["training"],
+                reporting=section["reporting"],
+                model=section["model"],
+                search_space=section["search_space"],
+                seeds=tuple(range(seeds)),
+                stop=stop,
+                checkpoint=checkpoint,
+                max_failures=max_failures,
+                max_concurrent_trials=concurrent,
+                evaluation_episodes=evaluation_episodes,
+            )
+        )
+    storage = str(storage_path) if storage_path else str(Path("results") / sweep_name)
+    if "://" not in storage:
+        storage = str(Path(storage).expanduser().resolve())
+    return SweepPlan(
+        name=sweep_name,
+        budget=budget,
+        description=str(merged.get("description", "")),
+        storage_path=storage,
+        experiments=experiments,
+    )
+
+
+def concurrent_trials(cpus_available: float, cpus_per_trial: float, requested: int | None) -> int:
+    """How many trials of one experiment run at once: as requested, else as many as fit."""
+    if requested is not None:
+        return requested
+    return max(1, math.floor(cpus_available / max(cpus_per_trial, 1e-9)))

@@ -1,0 +1,50 @@
+"""Experiment tracking: TensorBoard and CSV always (Tune's default loggers write ``progress.csv``,
+``result.json`` and ``events.out.tfevents.*`` into every trial folder, next to ``params.json``,
+the trial's resolved config); Weights & Biases on request.
+
+W&B modes: ``disabled`` (default), ``online`` (needs ``WANDB_API_KEY`` or ``wandb login``), and
+``offline``, which needs neither network nor key and writes runs under ``<storage>/wandb`` for a
+later ``wandb sync <storage>/wandb/offline-run-*``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+WANDB_MODES = ("disabled", "offline", "online")
+# Seconds Tune waits for W&B uploads at shutdown (its default, 1800 s, makes Ctrl-C hang).
+WANDB_UPLOAD_TIMEOUT_S = 30
+
+
+def prepare_wandb_environment(mode: str, storage_path: str) -> None:
+    """Set the W&B environment before Ray starts, so the logging actors inherit it."""
+    if mode not in WANDB_MODES:
+        raise ValueError(f"--wandb must be one of {', '.join(WANDB_MODES)}, got '{mode}'")
+    os.environ["WANDB_MODE"] = mode
+    if mode != "disabled" and "://" not in storage_path:
+        wandb_dir = Path(storage_path) / "wandb"
+        wandb_dir.mkdir(parents=True, exist_ok=True)
+        os.environ["WANDB_DIR"] = str(wandb_dir)
+        os.environ.setdefault("WANDB_SILENT", "true")
+
+
+def tune_callbacks(mode: str, *, project: str, group: str) -> list[Any]:
+    """Tune logger callbacks beyond the defaults: a W&B logger unless ``mode`` is disabled."""
+    if mode not in WANDB_MODES:
+        raise ValueError(f"--wandb must be one of {', '.join(WANDB_MODES)}, got '{mode}'")
+    if mode == "disabled":
+        return []
+    from ray.air.integrations.wandb import WandbLoggerCallback
+
+    return [
+        WandbLoggerCallback(
+            project=project,
+            group=group,
+            mode=mode,
+            upload_timeout=WANDB_UPLOAD_TIMEOUT_S,
+            log_config=False,
+            save_checkpoints=False,
+        )
+    ]

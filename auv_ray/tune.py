@@ -1,0 +1,181 @@
+"""``python -m auv_ray.tune --sweep NAME``: run a sweep of ``tune_configs/`` with Ray Tune.
+
+Examples::
+
+    python -m auv_ray.tune --sweep seeds --budget quick          # the main job, local Ray
+    python -m auv_ray.tune --sweep seeds --dry-run               # list trials and resources
+    python -m auv_ray.tune --sweep seeds --resume                # continue an interrupted run
+    python -m auv_ray.tune --sweep seeds --budget full --address 10.0.0.5:6379 \\
+        --storage-path s3://bucket/auv_ray/seeds                 # on a cluster
+
+Results go to ``<storage-path>/<algorithm>/<trial>/`` (``progress.csv``, ``result.json``,
+TensorBoard events, ``params.json``, ``checkpoint_*``). Ctrl-C (SIGINT) or SIGTERM stops the
+sweep after saving the experiment state; ``--resume`` continues it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+
+from auv_ray.experiments.sweeps import ALGORITHMS, BUDGETS, SweepConfigError, available_sweeps
+from auv_ray.experiments.tracking import WANDB_MODES
+
+EXIT_INTERRUPTED = 130
+logger = logging.getLogger("auv_ray.tune")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m auv_ray.tune",
+        description="Run a DreamerV2/PPO sweep defined in tune_configs/ with Ray Tune.",
+        epilog="Watch a run with: tensorboard --logdir results/<sweep>",
+    )
+    parser.add_argument(
+        "--sweep",
+        required=True,
+        help=f"sweep name in tune_configs/ ({', '.join(available_sweeps())}) or a path to a YAML file",
+    )
+    parser.add_argument(
+        "--budget",
+        choices=BUDGETS,
+        default="quick",
+        help="quick: ~20 min on a 2-core laptop, small models; full: thesis scale (GPUs, clusters)",
+    )
+    parser.add_argument(
+        "--algo",
+        choices=ALGORITHMS,
+        action="append",
+        help="run only this algorithm of the sweep (repeat for several; default: all)",
+    )
+    parser.add_argument(
+        "--seeds", type=int, help="number of seeds (0..N-1), overriding the sweep file"
+    )
+    parser.add_argument(
+        "--num-env-runners",
+        type=int,
+        help="remote EnvRunner actors per trial (0 = sample in the trial's own process)",
+    )
+    parser.add_argument(
+        "--max-concurrent-trials",
+        type=int,
+        help="trials of one algorithm running at once (default: as many as the CPUs fit)",
+    )
+    parser.add_argument(
+        "--storage-path",
+        help="results directory or URI shared by all nodes (default: ./results/<sweep>)",
+    )
+    parser.add_argument(
+        "--address",
+        help="join the Ray cluster at HOST:PORT (or $RAY_ADDRESS); default: start a local Ray",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an interrupted sweep from its saved state; finished trials are not redone",
+    )
+    parser.add_argument(
+        "--wandb",
+        choices=WANDB_MODES,
+        default="disabled",
+        help="Weights & Biases logging; offline needs no network or key (upload later: wandb sync)",
+    )
+    parser.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print the resolved trials and resources and exit without starting Ray",
+    )
+    return parser
+
+
+def _forward_sigterm_to_tune() -> None:
+    """Treat SIGTERM like Ctrl-C: Tune saves the experiment state and stops (SIGUSR1 = Tune's stop)."""
+
+    def handler(signum, frame):
+        logger.warning("SIGTERM received: stopping the sweep after saving its state")
+        os.kill(os.getpid(), signal.SIGUSR1)
+
+    signal.signal(signal.SIGTERM, handler)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the process exit code (0 done, 1 failed trials, 130 interrupted)."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    from auv_ray.experiments import cluster, sweeps
+
+    try:
+        plan = sweeps.resolve_sweep(
+            args.sweep,
+            args.budget,
+            algorithms=args.algo,
+            num_seeds=args.seeds,
+            num_env_runners=args.num_env_runners,
+            max_concurrent_trials=args.max_concurrent_trials,
+            storage_path=args.storage_path,
+        )
+    except SweepConfigError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    address = cluster.resolve_address(args.address)
+
+    from auv_ray.experiments import runner
+
+    if args.dry_run:
+        try:
+            print(runner.describe(plan, cpus_available=None if address else os.cpu_count()))
+        except SweepConfigError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 2
+        return 0
+
+    from auv_ray.experiments.tracking import prepare_wandb_environment
+
+    prepare_wandb_environment(args.wandb, plan.storage_path)
+    runner.configure_tune_output()
+    _forward_sigterm_to_tune()
+    try:
+        resources = cluster.start_ray(address)
+    except cluster.ClusterUnreachableError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    outcomes = []
+    try:
+        for exp in plan.experiments:
+            outcome = runner.run_experiment(
+                plan,
+                exp,
+                resume=args.resume,
+                wandb_mode=args.wandb,
+                cpus_available=resources.get("CPU", 1.0),
+            )
+            outcomes.append(outcome)
+            if outcome.interrupted:
+                break
+    except (SweepConfigError, FileExistsError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    finally:
+        import ray
+
+        ray.shutdown()
+    if any(o.interrupted for o in outcomes):
+        print(
+            f"interrupted; continue with: python -m auv_ray.tune --sweep {args.sweep} "
+            f"--budget {args.budget} --storage-path {plan.storage_path} --resume",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    for o in outcomes:
+        print(
+            f"{o.algorithm}: {o.num_terminated}/{o.num_trials} trials finished, results in {o.path}"
+        )
+    return 1 if any(o.num_errors for o in outcomes) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,64 @@
+# The main job: DreamerV2 (image + dense) and PPO (flat vector) over five seeds on the thesis
+# training task. Run it with:  python -m auv_ray.tune --sweep seeds --budget quick
+description: DreamerV2 and PPO x 5 seeds on auv_ray/MovingObstacles-v0 (thesis training task)
+env: auv_ray/MovingObstacles-v0
+seeds: 5
+checkpoint:
+  frequency: 10        # iterations between checkpoints (plus one at the end)
+  num_to_keep: 3       # the best 3 by success rate are kept, and always the latest
+  at_end: true
+max_failures: 3        # a failed trial restarts from its latest checkpoint up to 3 times
+
+algorithms:
+  dreamerv2:
+    env_config:
+      observation: {image: true, lidar: false, vector: false}   # 64x64 RGB ego image + 7 dense
+    env_runners: {num_env_runners: 0, num_envs_per_env_runner: 1}
+    training: {}
+  ppo:
+    env_config:
+      observation: {image: false, lidar: false, vector: true}   # dense + pooled rangefinder
+    env_runners: {num_env_runners: 0}
+    # Meyer et al. (stable-baselines PPO2, gym-auv run.py): n_steps 1024 x 8 workers = 8192
+    # steps per update, 32 minibatches (256 steps), 4 epochs, GAE lambda 0.98, gamma 0.999,
+    # entropy 0.01, lr 2e-4, clip 0.2, value coefficient 0.5, gradient norm 0.5.
+    training:
+      lr: 2.0e-4
+      gamma: 0.999
+      lambda_: 0.98
+      entropy_coeff: 0.01
+      clip_param: 0.2
+      vf_loss_coeff: 0.5
+      grad_clip: 0.5
+      use_kl_loss: false
+      vf_clip_param: 1000.0
+      num_epochs: 4
+    model:
+      fcnet_hiddens: [256, 128, 64]   # separate policy and value MLPs, as in Meyer's MlpPolicy
+      fcnet_activation: tanh
+      vf_share_layers: false
+
+budgets:
+  quick:
+    # ~20 minutes on a 2-core laptop: two seeds per algorithm, trials of one algorithm run
+    # side by side (one CPU each), DreamerV2 first, then PPO.
+    seeds: 2
+    stop: {time_total_s: 480, num_env_steps_sampled_lifetime: 500000}
+    checkpoint: {frequency: 5}
+    algorithms:
+      dreamerv2:
+        training: {}
+      ppo:
+        env_runners: {num_envs_per_env_runner: 4}
+        training: {train_batch_size_per_learner: 4096, minibatch_size: 256}
+  full:
+    # Thesis scale: 1.3 M env steps for DreamerV2 (thesis Table 3.7), Meyer's PPO with 8 runners.
+    stop: {num_env_steps_sampled_lifetime: 1300000}
+    checkpoint: {frequency: 50}
+    algorithms:
+      dreamerv2:
+        learners: {num_gpus_per_learner: 1}
+        training: {}
+      ppo:
+        env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
+        training: {train_batch_size_per_learner: 8192, minibatch_size: 256}
