@@ -1,0 +1,475 @@
+"""DreamerV2 (Hafner et al., "Mastering Atari with Discrete World Models", ICLR 2021) on RLlib.
+
+``DreamerV2Config`` holds the hyperparameters (official configs.yaml defaults, facts §1.13;
+paper Table D.1 and thesis Table 3.7 values are noted where they differ) and ``DreamerV2``
+runs the loop of the official ``train.py``:
+
+1. Prefill: ``prefill_steps`` env steps with uniformly random actions into the replay.
+2. Then, repeatedly: sample ``rollout_fragment_length`` steps per env with the policy, and run
+   the gradient updates owed by the schedule, either a ``training_ratio`` (replayed
+   ``B·L`` rows per regular env step, DreamerV3 style) or ``train_steps`` updates every
+   ``train_every`` env steps (DreamerV2 style). Prefill steps are not counted, and the counters
+   are restored with a checkpoint, so a restored run owes no burst of catch-up updates.
+3. After updates, the new weights are synced to all EnvRunners.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from ray.rllib.algorithms.algorithm import Algorithm
+from ray.rllib.algorithms.algorithm_config import AlgorithmConfig, NotProvided
+from ray.rllib.connectors.common.add_states_from_episodes_to_batch import (
+    AddStatesFromEpisodesToBatch,
+)
+from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+from ray.rllib.execution.rollout_ops import synchronous_parallel_sample
+from ray.rllib.policy.sample_batch import SampleBatch
+from ray.rllib.utils.metrics import (
+    ENV_RUNNER_RESULTS,
+    LEARNER_RESULTS,
+    NUM_ENV_STEPS_SAMPLED_LIFETIME,
+)
+
+from auv_ray.algorithms.dreamerv2.connectors import AddIsFirstToBatch
+from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, PRESETS
+from auv_ray.algorithms.dreamerv2.replay import DreamerReplayBuffer
+from auv_ray.algorithms.dreamerv2.spaces import check_spaces
+
+logger = logging.getLogger(__name__)
+
+MODEL_SIZES = tuple(PRESETS)
+ACTOR_GRADS = ("auto", "dynamics", "reinforce", "both")
+REWARD_TRANSFORMS = ("tanh", "identity")
+_COUNTER_KEYS = ("prefill_env_steps", "regular_env_steps", "num_updates", "replayed_steps")
+_ALGO_STATE_KEY = "dreamerv2"
+
+
+class DreamerV2Config(AlgorithmConfig):
+    """Configuration of the DreamerV2 algorithm (builder style).
+
+    Example::
+
+        config = (
+            DreamerV2Config()
+            .environment("Pendulum-v1")
+            .env_runners(num_env_runners=0, num_envs_per_env_runner=1)
+            .training(model_size="small", batch_size_B=16, batch_length_L=50, training_ratio=64)
+        )
+        algo = config.build_algo()
+    """
+
+    def __init__(self, algo_class=None):
+        super().__init__(algo_class=algo_class or DreamerV2)
+        # Model.
+        self.model_size = "small"  # "nano" (tests) | "small" (CPU) | "thesis" (≈18 M params)
+        self.model_overrides: dict = {}  # preset fields to override, e.g. {"deter": 64}
+        self.expl_noise = 0.0  # official expl_noise 0.0: exploration by the actor's entropy only
+        # Replayed sequences, facts §1.12: dataset {batch: 16, length: 50} (paper D.1: B = L = 50).
+        self.batch_size_B = 16
+        self.batch_length_L = 50
+        self.horizon_H = 15  # imagination horizon H (paper §2.2, Table D.1)
+        # Returns, eq. 4/5 of the paper: γ 0.99 (D.1 and thesis Table 3.7: 0.995), λ 0.95.
+        self.gamma = 0.99
+        self.lambda_ = 0.95
+        # KL balancing, paper eq. 2 / Alg. 2: α = 0.8 on KL(sg(q) || p); β scale 1.0 (D.1 Atari:
+        # 0.1); free nats 1.0 after averaging (DMC and thesis Table 3.7; Atari default 0.0).
+        self.kl_balance = 0.8
+        self.kl_scale = 1.0
+        self.kl_free_nats = 1.0
+        self.kl_free_avg = True
+        # Per-head world-model loss scales (per obs key too, e.g. {"image": 1.0}); Atari uses
+        # continue 5.0.
+        self.loss_scales: dict = {"reward": 1.0, "continue": 1.0}
+        self.pred_continue = True  # discount head (facts §1.6); False uses γ everywhere
+        self.reward_transform = "tanh"  # thesis eq. 3.14, official clip_rewards: tanh
+        # Actor, paper eq. 6: ρ: "auto" = reinforce for Discrete, dynamics for Box (facts
+        # §1.10); actor_grad_mix = dynamics weight of "both"; entropy η 2e-3 (Atari 1e-3,
+        # continuous control 1e-4).
+        self.actor_grad = "auto"
+        self.actor_grad_mix = 0.1
+        self.actor_entropy = 2e-3
+        # Optimisers, facts §1.11: Adam ε 1e-5, global-norm clip 100 each, decoupled weight
+        # decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4; thesis: 1e-5 all).
+        self.world_model_lr = 1e-4
+        self.actor_lr = 8e-5
+        self.critic_lr = 2e-4
+        self.adam_eps = 1e-5
+        self.grad_clip_norm = 100.0
+        self.weight_decay = 1e-6
+        self.slow_critic_update = 100  # hard copy every 100 updates (paper §2.2, facts §1.9)
+        self.max_consecutive_nonfinite = 10
+        # Schedule, facts §1.12: prefill 10000 random steps (thesis 50000), then one update every
+        # train_every = 5 env steps (thesis 10). training_ratio (replayed rows per env step)
+        # replaces train_every when set; setting both is an error.
+        self.prefill_steps = 10_000
+        self.training_ratio: float | None = None
+        self.train_every: int | None = None
+        self.train_steps = 1
+        # Replay: FIFO capacity in rows (official 2e6; a 64×64×3 image row is 12 KiB).
+        self.replay_capacity = 1_000_000
+        self.store_replay_in_checkpoint = False
+        self.torch_num_threads: int | None = 1  # 2-core machines: see notes on oversubscription
+        # RLlib settings that Dreamer fixes or defaults differently.
+        self.lr = None
+        self.train_batch_size = None
+        self.num_env_runners = 0
+        self.rollout_fragment_length = 10
+        self.min_sample_timesteps_per_iteration = 1000
+        self.metrics_num_episodes_for_smoothing = 10
+
+    @property
+    def schedule(self) -> tuple[str, float]:
+        """``("ratio", training_ratio)`` or ``("every", train_every)`` (default: every 5)."""
+        if self.training_ratio is not None:
+            return "ratio", float(self.training_ratio)
+        return "every", float(self.train_every if self.train_every is not None else 5)
+
+    def training(
+        self,
+        *,
+        model_size: str = NotProvided,
+        model_overrides: dict = NotProvided,
+        expl_noise: float = NotProvided,
+        batch_size_B: int = NotProvided,
+        batch_length_L: int = NotProvided,
+        horizon_H: int = NotProvided,
+        lambda_: float = NotProvided,
+        kl_balance: float = NotProvided,
+        kl_scale: float = NotProvided,
+        kl_free_nats: float = NotProvided,
+        kl_free_avg: bool = NotProvided,
+        loss_scales: dict = NotProvided,
+        pred_continue: bool = NotProvided,
+        reward_transform: str = NotProvided,
+        actor_grad: str = NotProvided,
+        actor_grad_mix: float = NotProvided,
+        actor_entropy: float = NotProvided,
+        world_model_lr: float = NotProvided,
+        actor_lr: float = NotProvided,
+        critic_lr: float = NotProvided,
+        adam_eps: float = NotProvided,
+        grad_clip_norm: float = NotProvided,
+        weight_decay: float = NotProvided,
+        slow_critic_update: int = NotProvided,
+        max_consecutive_nonfinite: int = NotProvided,
+        prefill_steps: int = NotProvided,
+        training_ratio: float | None = NotProvided,
+        train_every: int | None = NotProvided,
+        train_steps: int = NotProvided,
+        replay_capacity: int = NotProvided,
+        store_replay_in_checkpoint: bool = NotProvided,
+        torch_num_threads: int | None = NotProvided,
+        **kwargs,
+    ) -> DreamerV2Config:
+        """Sets DreamerV2 hyperparameters; ``gamma`` and other RLlib keys pass through."""
+        super().training(**kwargs)
+        given = {k: v for k, v in locals().items() if k not in ("self", "kwargs", "__class__")}
+        for key, value in given.items():
+            if value is not NotProvided:
+                setattr(self, key, value)
+        return self
+
+    def loss_hyperparameters(self) -> dict:
+        """The ``hyper`` dict of ``DreamerV2Model.compute_losses`` ("auto" actor_grad is
+        resolved by the RLModule, which knows the action space)."""
+        return {
+            "gamma": float(self.gamma),
+            "lambda_": float(self.lambda_),
+            "horizon": int(self.horizon_H),
+            "kl_balance": float(self.kl_balance),
+            "kl_free_nats": float(self.kl_free_nats),
+            "kl_free_avg": bool(self.kl_free_avg),
+            "kl_scale": float(self.kl_scale),
+            "loss_scales": dict(self.loss_scales),
+            "actor_grad": self.actor_grad,
+            "actor_grad_mix": float(self.actor_grad_mix),
+            "actor_entropy": float(self.actor_entropy),
+            "reward_transform": self.reward_transform,
+            "pred_continue": bool(self.pred_continue),
+        }
+
+    def validate(self) -> None:
+        super().validate()
+        errors = self._dreamer_errors()
+        if errors:
+            self._value_error("DreamerV2Config: " + "; ".join(errors))
+
+    def _dreamer_errors(self) -> list[str]:
+        """Every incoherent DreamerV2 setting, each named with what is allowed."""
+        e = []
+        if self.is_multi_agent:
+            e.append("multi-agent setups are not supported (single-agent only)")
+        if self.model_size not in MODEL_SIZES:
+            e.append(f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}")
+        if not isinstance(self.model_overrides, dict):
+            e.append("model_overrides must be a dict of preset fields")
+        else:
+            unknown = sorted(set(self.model_overrides) - set(MODEL_SIZE_FIELDS))
+            if unknown:
+                e.append(f"model_overrides keys {unknown} are unknown; allowed: "
+                         f"{', '.join(MODEL_SIZE_FIELDS)}")
+        if not 0.0 <= self.expl_noise <= 1.0:
+            e.append(f"expl_noise={self.expl_noise} must lie in [0, 1]")
+        if not (isinstance(self.batch_size_B, int) and self.batch_size_B >= 1):
+            e.append(f"batch_size_B={self.batch_size_B!r} must be an int >= 1")
+        if not (isinstance(self.batch_length_L, int) and self.batch_length_L >= 2):
+            e.append(f"batch_length_L={self.batch_length_L!r} must be an int >= 2 (sequences)")
+        if not (isinstance(self.horizon_H, int) and self.horizon_H >= 2):
+            e.append(f"horizon_H={self.horizon_H!r} must be an int >= 2 (the actor learns on t < H-1)")
+        if not 0.0 <= self.kl_balance <= 1.0:
+            e.append(f"kl_balance={self.kl_balance} must lie in [0, 1]")
+        if self.kl_free_nats < 0 or self.kl_scale < 0:
+            e.append("kl_free_nats and kl_scale must be >= 0")
+        if not 0.0 < self.gamma <= 1.0:
+            e.append(f"gamma={self.gamma} must lie in (0, 1]")
+        if not 0.0 <= self.lambda_ <= 1.0:
+            e.append(f"lambda_={self.lambda_} must lie in [0, 1]")
+        if self.actor_grad not in ACTOR_GRADS:
+            e.append(f"actor_grad={self.actor_grad!r} is unknown; allowed: {', '.join(ACTOR_GRADS)}")
+        if not 0.0 <= self.actor_grad_mix <= 1.0:
+            e.append(f"actor_grad_mix={self.actor_grad_mix} must lie in [0, 1]")
+        if self.reward_transform not in REWARD_TRANSFORMS:
+            e.append(f"reward_transform={self.reward_transform!r} is unknown; allowed: "
+                     f"{', '.join(REWARD_TRANSFORMS)}")
+        for name in ("world_model_lr", "actor_lr", "critic_lr", "adam_eps", "grad_clip_norm"):
+            if not getattr(self, name) > 0:
+                e.append(f"{name}={getattr(self, name)} must be > 0")
+        if not 0.0 <= self.weight_decay < 1.0:
+            e.append(f"weight_decay={self.weight_decay} must lie in [0, 1)")
+        if not (isinstance(self.slow_critic_update, int) and self.slow_critic_update >= 1):
+            e.append(f"slow_critic_update={self.slow_critic_update!r} must be an int >= 1")
+        if not (isinstance(self.max_consecutive_nonfinite, int) and self.max_consecutive_nonfinite >= 0):
+            e.append("max_consecutive_nonfinite must be an int >= 0")
+        if self.training_ratio is not None and self.train_every is not None:
+            e.append(f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
+                     "both set; set one of them (the other None)")
+        if self.training_ratio is not None and not self.training_ratio > 0:
+            e.append(f"training_ratio={self.training_ratio} must be > 0")
+        if self.train_every is not None and not (isinstance(self.train_every, int) and self.train_every >= 1):
+            e.append(f"train_every={self.train_every!r} must be an int >= 1")
+        if not (isinstance(self.train_steps, int) and self.train_steps >= 1):
+            e.append(f"train_steps={self.train_steps!r} must be an int >= 1")
+        if isinstance(self.batch_size_B, int) and isinstance(self.batch_length_L, int):
+            rows = self.batch_size_B * self.batch_length_L
+            if self.prefill_steps < rows:
+                e.append(f"prefill_steps={self.prefill_steps} must be >= batch_size_B·batch_length_L "
+                         f"= {rows} so that the first batch can be sampled")
+            if self.replay_capacity < rows:
+                e.append(f"replay_capacity={self.replay_capacity} must be >= batch_size_B·batch_length_L = {rows}")
+            if self.num_learners > 1 and self.batch_size_B % self.num_learners:
+                e.append(f"batch_size_B={self.batch_size_B} must be divisible by "
+                         f"num_learners={self.num_learners}")
+        if self.train_batch_size is not None:
+            e.append("train_batch_size must stay None; use batch_size_B and batch_length_L")
+        if getattr(self, "replay_buffer_config", None):
+            e.append("replay_buffer_config must stay empty; DreamerV2 owns its replay "
+                     "(replay_capacity, store_replay_in_checkpoint)")
+        if self.rollout_fragment_length == "auto" or int(self.rollout_fragment_length) < 1:
+            e.append("rollout_fragment_length must be an int >= 1 (env steps per env per sample)")
+        if not self.normalize_actions:
+            e.append("normalize_actions must stay True: the actor emits actions in [-1, 1]")
+        if self.observation_space is not None and self.action_space is not None:
+            e.extend(check_spaces(self.observation_space, self.action_space))
+        return e
+
+    def get_default_rl_module_spec(self) -> RLModuleSpec:
+        from auv_ray.algorithms.dreamerv2.dreamerv2_rl_module import DreamerV2TorchRLModule
+
+        return RLModuleSpec(module_class=DreamerV2TorchRLModule, catalog_class=None)
+
+    def get_default_learner_class(self):
+        from auv_ray.algorithms.dreamerv2.dreamerv2_learner import DreamerV2TorchLearner
+
+        return DreamerV2TorchLearner
+
+    @property
+    def _model_config_auto_includes(self) -> dict[str, Any]:
+        return super()._model_config_auto_includes | {
+            "model_size": self.model_size,
+            "model_overrides": dict(self.model_overrides),
+            "seed": 0 if self.seed is None else int(self.seed),
+            "expl_noise": float(self.expl_noise),
+            "dreamer_hyper": self.loss_hyperparameters(),
+        }
+
+    def build_env_to_module_connector(self, env, spaces=None, device=None):
+        connector = super().build_env_to_module_connector(env, spaces, device)
+        if self.add_default_connectors_to_env_to_module_pipeline:
+            connector.insert_before(AddStatesFromEpisodesToBatch, AddIsFirstToBatch())
+        return connector
+
+
+class DreamerV2(Algorithm):
+    """DreamerV2 Algorithm: random prefill, then sample / train on ``[B, L]`` replay windows."""
+
+    @classmethod
+    def get_default_config(cls) -> DreamerV2Config:
+        return DreamerV2Config()
+
+    def setup(self, config: DreamerV2Config) -> None:
+        if config.torch_num_threads:
+            torch.set_num_threads(config.torch_num_threads)
+        super().setup(config)
+        if self.local_replay_buffer is not None:
+            raise ValueError("DreamerV2 must not create RLlib's local_replay_buffer")
+        observation_space, action_space = self._env_spaces()
+        errors = check_spaces(observation_space, action_space)
+        if errors:
+            raise ValueError("DreamerV2: " + "; ".join(errors))
+        self.replay_buffer = DreamerReplayBuffer(
+            observation_space,
+            action_space,
+            capacity=config.replay_capacity,
+            seed=None if config.seed is None else int(config.seed) + 7919,
+        )
+        self._counters = dict.fromkeys(_COUNTER_KEYS, 0)
+        self._refill_rows = 0  # > 0 after restoring a checkpoint that holds no replay
+        self._seed_env_runner_modules()
+
+    def _seed_env_runner_modules(self) -> None:
+        """Gives every EnvRunner's module its own sampling stream (seed + worker index)."""
+        base = 0 if self.config.seed is None else int(self.config.seed)
+
+        def reseed(env_runner) -> None:
+            if getattr(env_runner, "module", None) is not None:
+                env_runner.module.reseed(base + 1000 * (env_runner.worker_index + 1))
+
+        self.env_runner_group.foreach_env_runner(reseed, local_env_runner=True)
+
+    def _env_spaces(self) -> tuple[gym.Space, gym.Space]:
+        spaces = self.env_runner_group.get_spaces()
+        return spaces["__env_single__"]
+
+    # ----------------------------------------------------------------- loop
+    def training_step(self) -> None:
+        cfg: DreamerV2Config = self.config
+        if self._counters["prefill_env_steps"] < cfg.prefill_steps:
+            self._prefill()
+        if self._refill_rows:
+            self._refill()
+        steps_per_round = (
+            int(cfg.rollout_fragment_length)
+            * cfg.num_envs_per_env_runner
+            * max(1, cfg.num_env_runners)
+        )
+        sampled = self._sample(steps_per_round, random_actions=False)
+        self._counters["regular_env_steps"] += sampled
+        owed = self._updates_owed()
+        for _ in range(owed):
+            self._update_once()
+        if owed:
+            self.env_runner_group.sync_weights(
+                from_worker_or_learner_group=self.learner_group, inference_only=True
+            )
+        self._log_counters(owed)
+
+    def _prefill(self) -> None:
+        logger.info("DreamerV2 prefill: %d random env steps", self.config.prefill_steps)
+        while self._counters["prefill_env_steps"] < self.config.prefill_steps:
+            remaining = self.config.prefill_steps - self._counters["prefill_env_steps"]
+            self._counters["prefill_env_steps"] += self._sample(remaining, random_actions=True)
+
+    def _refill(self) -> None:
+        logger.warning("DreamerV2: the checkpoint held no replay; refilling %d rows with random "
+                       "actions before training resumes", self._refill_rows)
+        while self.replay_buffer.get_num_timesteps() < self._refill_rows:
+            remaining = self._refill_rows - self.replay_buffer.get_num_timesteps()
+            self._counters["prefill_env_steps"] += self._sample(remaining, random_actions=True)
+        self._refill_rows = 0
+
+    def _sample(self, num_env_steps: int, random_actions: bool) -> int:
+        episodes, env_runner_results = synchronous_parallel_sample(
+            worker_set=self.env_runner_group,
+            max_env_steps=num_env_steps,
+            sample_timeout_s=self.config.sample_timeout_s,
+            random_actions=random_actions,
+            _uses_new_env_runners=True,
+            _return_metrics=True,
+        )
+        self.metrics.aggregate(env_runner_results, key=ENV_RUNNER_RESULTS)
+        return self.replay_buffer.add(episodes, actions_in_env_space=random_actions)
+
+    def _updates_owed(self) -> int:
+        """Updates due for the regular (non-prefill) env steps, minus those already done."""
+        mode, value = self.config.schedule
+        env_steps = self._counters["regular_env_steps"]
+        if mode == "ratio":
+            rows = self.config.batch_size_B * self.config.batch_length_L
+            due = math.floor(value * env_steps / rows + 1e-9)
+        else:
+            due = int(env_steps // value) * self.config.train_steps
+        return max(0, due - self._counters["num_updates"])
+
+    def _update_once(self) -> None:
+        cfg = self.config
+        sample = self.replay_buffer.sample(cfg.batch_size_B, cfg.batch_length_L)
+        learner_results = self.learner_group.update(
+            batch=SampleBatch(flatten_batch(sample)).as_multi_agent(),
+            timesteps={
+                NUM_ENV_STEPS_SAMPLED_LIFETIME: self.metrics.peek(
+                    (ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME), default=0
+                )
+            },
+        )
+        self.metrics.aggregate(learner_results, key=LEARNER_RESULTS)
+        self._counters["num_updates"] += 1
+        self._counters["replayed_steps"] += cfg.batch_size_B * cfg.batch_length_L
+
+    def _log_counters(self, updates_this_step: int) -> None:
+        c = self._counters
+        regular = c["regular_env_steps"]
+        self.metrics.log_dict(
+            {
+                "replay_num_rows": self.replay_buffer.get_num_timesteps(),
+                "replay_num_episodes": self.replay_buffer.get_num_episodes(),
+                "num_env_steps_prefill": c["prefill_env_steps"],
+                "num_env_steps_regular": regular,
+                "num_env_steps_total": regular + c["prefill_env_steps"],
+                "num_updates_lifetime": c["num_updates"],
+                "num_replayed_steps_lifetime": c["replayed_steps"],
+                "actual_training_ratio": c["replayed_steps"] / regular if regular else 0.0,
+            },
+            window=1,
+        )
+        self.metrics.log_value("num_updates", updates_this_step, reduce="sum")
+
+    # ----------------------------------------------------------- checkpoint
+    def get_state(self, components=None, *, not_components=None, **kwargs) -> dict:
+        state = super().get_state(components, not_components=not_components, **kwargs)
+        state[_ALGO_STATE_KEY] = {
+            "counters": dict(self._counters),
+            "replay": (self.replay_buffer.get_state()
+                       if self.config.store_replay_in_checkpoint else None),
+        }
+        return state
+
+    def set_state(self, state: dict) -> None:
+        super().set_state(state)
+        extra = state.get(_ALGO_STATE_KEY)
+        if extra is None:
+            return
+        self._counters = {k: int(extra["counters"][k]) for k in _COUNTER_KEYS}
+        if extra["replay"] is not None:
+            self.replay_buffer.set_state(extra["replay"])
+            self._refill_rows = 0
+        elif self._counters["prefill_env_steps"] > 0:
+            # Without a stored replay the buffer is refilled with random actions before updates
+            # resume; those steps count as prefill, so they owe no updates.
+            self._refill_rows = min(self.config.prefill_steps, self.config.replay_capacity)
+
+
+def flatten_batch(sample: dict) -> dict[str, np.ndarray]:
+    """Flattens a replay sample's Dict observation into ``obs/<key>`` columns for RLlib."""
+    flat = {k: v for k, v in sample.items() if k != "obs"}
+    if isinstance(sample["obs"], dict):
+        for key, value in sample["obs"].items():
+            flat[f"obs/{key}"] = value
+    else:
+        flat["obs"] = sample["obs"]
+    return flat
