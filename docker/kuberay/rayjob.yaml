@@ -1,0 +1,116 @@
+# The thesis-scale seed sweep as one KubeRay RayJob (operator >= 1.1, CRD apiVersion ray.io/v1):
+# KubeRay creates a cluster, runs the entrypoint on its head, and deletes the cluster when the
+# sweep ends. The results stay on the shared volume.
+#
+#   kubectl apply -f docker/kuberay/rayjob.yaml
+#   kubectl get rayjob auv-ray-seeds-full            # JOB STATUS: RUNNING -> SUCCEEDED
+#   kubectl logs -f job/auv-ray-seeds-full           # the sweep's console (Tune progress table)
+#
+# Results: /mnt/auv_ray/results/<sweep>/ on the volume claim `auv-ray-results` (progress.csv,
+# TensorBoard files and checkpoints per trial). Copy them out while the finished cluster is still
+# up (ttlSecondsAfterFinished), e.g. `kubectl cp <head-pod>:/mnt/auv_ray/results ./results`, or
+# from any other pod that mounts the claim.
+#
+# Resume an interrupted sweep: delete the RayJob, add --resume to the entrypoint, apply again;
+# finished trials are not rerun and unfinished ones continue from their last checkpoint.
+#
+# What you must change (marked CHANGE below): the images, the storage class of the volume claim
+# (ReadWriteMany: NFS, EFS, Filestore, ...; or an object store, see raycluster.yaml), the worker
+# group's size and resources, and the tolerations of your GPU node pool.
+---
+apiVersion: v1
+kind: PersistentVolumeClaim
+metadata:
+  name: auv-ray-results
+spec:
+  accessModes:
+    - ReadWriteMany
+  storageClassName: nfs-client  # CHANGE: a ReadWriteMany storage class of your cluster
+  resources:
+    requests:
+      storage: 200Gi
+---
+apiVersion: ray.io/v1
+kind: RayJob
+metadata:
+  name: auv-ray-seeds-full
+spec:
+  entrypoint: python -m auv_ray.tune --sweep seeds --budget full --storage-path /mnt/auv_ray/results
+  shutdownAfterJobFinishes: true
+  ttlSecondsAfterFinished: 600  # keep the finished cluster 10 minutes for inspection
+  submitterPodTemplate:
+    spec:
+      restartPolicy: Never
+      containers:
+        - name: ray-job-submitter
+          image: REGISTRY/auv_ray:0.1.0-cpu  # CHANGE: your pushed image (CPU build is enough)
+  rayClusterSpec:
+    rayVersion: "2.60.0"  # must equal the Ray version in the image (pyproject.toml pins it)
+    enableInTreeAutoscaling: true
+    headGroupSpec:
+      rayStartParams:
+        num-cpus: "0"  # the head runs the Tune driver only; trials go to the GPU workers
+        dashboard-host: "0.0.0.0"
+      template:
+        spec:
+          securityContext:
+            fsGroup: 100  # the image's `ray` user (group users=100) can write the volume
+          containers:
+            - name: ray-head
+              image: REGISTRY/auv_ray:0.1.0-gpu  # CHANGE: your pushed image
+              resources:
+                requests:
+                  cpu: "4"
+                  memory: 16Gi
+                limits:
+                  cpu: "4"
+                  memory: 16Gi
+              ports:
+                - containerPort: 6379
+                  name: gcs-server
+                - containerPort: 8265
+                  name: dashboard
+                - containerPort: 10001
+                  name: client
+              volumeMounts:
+                - name: results
+                  mountPath: /mnt/auv_ray
+          volumes:
+            - name: results
+              persistentVolumeClaim:
+                claimName: auv-ray-results
+    workerGroupSpecs:
+      # At full budget a DreamerV2 trial reserves 1 CPU + 1 GPU and a PPO trial 9 CPUs (8 env
+      # runners); a 16-CPU, 1-GPU worker fits one of each. `--dry-run` prints these numbers.
+      - groupName: gpu
+        replicas: 2
+        minReplicas: 0
+        maxReplicas: 10  # CHANGE
+        rayStartParams: {}
+        template:
+          spec:
+            securityContext:
+              fsGroup: 100
+            containers:
+              - name: ray-worker
+                image: REGISTRY/auv_ray:0.1.0-gpu  # CHANGE: your pushed GPU image
+                resources:
+                  requests:
+                    cpu: "16"
+                    memory: 64Gi
+                    nvidia.com/gpu: 1
+                  limits:
+                    cpu: "16"
+                    memory: 64Gi
+                    nvidia.com/gpu: 1
+                volumeMounts:
+                  - name: results
+                    mountPath: /mnt/auv_ray
+            volumes:
+              - name: results
+                persistentVolumeClaim:
+                  claimName: auv-ray-results
+            tolerations:  # CHANGE: match the taints of your GPU node pool
+              - key: nvidia.com/gpu
+                operator: Exists
+                effect: NoSchedule
