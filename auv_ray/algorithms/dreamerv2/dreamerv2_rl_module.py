@@ -28,6 +28,7 @@ from ray.rllib.core.columns import Columns
 from ray.rllib.core.rl_module.torch.torch_rl_module import TorchRLModule
 
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
+from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
 _OBS_PREFIX = Columns.OBS + "/"
@@ -45,9 +46,13 @@ class DreamerV2TorchRLModule(TorchRLModule):
         if errors:
             raise ValueError("DreamerV2TorchRLModule: " + "; ".join(errors))
         config = dict(self.model_config or {})
+        # Preset fields may come as top-level model_config keys (``config.rl_module(model_config=
+        # {"deter": 64})``) or in DreamerV2Config.model_overrides; the latter win.
+        overrides = {k: v for k, v in config.items() if k in MODEL_SIZE_FIELDS}
+        overrides.update(config.get("model_overrides", {}))
         model_config = {
             "model_size": config.get("model_size", "small"),
-            **config.get("model_overrides", {}),
+            **overrides,
             "seed": int(config.get("seed", 0)),
             "expl_noise": float(config.get("expl_noise", 0.0)),
         }

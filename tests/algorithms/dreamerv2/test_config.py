@@ -1,0 +1,109 @@
+"""DreamerV2Config: builder, schedule, and validate() messages that name the bad setting."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config
+from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
+
+
+def small_config(**training):
+    base = {"model_size": "nano", "batch_size_B": 4, "batch_length_L": 8, "horizon_H": 5,
+            "prefill_steps": 64}
+    base.update(training)
+    return DreamerV2Config().environment("Pendulum-v1").training(**base)
+
+
+def test_builder_sets_values_and_defaults_follow_the_official_config():
+    config = small_config(kl_balance=0.7, actor_entropy=1e-4, gamma=0.995)
+    assert config.algo_class is DreamerV2
+    assert (config.batch_size_B, config.batch_length_L, config.horizon_H) == (4, 8, 5)
+    assert config.kl_balance == 0.7 and config.actor_entropy == 1e-4 and config.gamma == 0.995
+    defaults = DreamerV2Config()
+    assert (defaults.batch_size_B, defaults.batch_length_L, defaults.horizon_H) == (16, 50, 15)
+    assert (defaults.world_model_lr, defaults.actor_lr, defaults.critic_lr) == (1e-4, 8e-5, 2e-4)
+    assert defaults.adam_eps == 1e-5 and defaults.grad_clip_norm == 100.0
+    assert defaults.weight_decay == 1e-6 and defaults.slow_critic_update == 100
+    assert defaults.schedule == ("every", 5.0)
+    config.validate()
+
+
+def test_schedule_is_ratio_when_training_ratio_is_set():
+    assert small_config(training_ratio=32).schedule == ("ratio", 32.0)
+    assert small_config(train_every=10).schedule == ("every", 10.0)
+
+
+def test_loss_hyperparameters_and_model_config_reach_the_module():
+    config = small_config(kl_scale=0.1, loss_scales={"reward": 2.0}).debugging(seed=3)
+    hyper = config.loss_hyperparameters()
+    assert hyper["kl_scale"] == 0.1 and hyper["loss_scales"] == {"reward": 2.0}
+    assert hyper["horizon"] == 5 and hyper["actor_grad"] == "auto"
+    model_config = config.model_config
+    assert model_config["model_size"] == "nano" and model_config["seed"] == 3
+    assert model_config["dreamer_hyper"] == hyper
+
+
+@pytest.mark.parametrize(
+    ("training", "fragment"),
+    [
+        ({"batch_length_L": 1}, "batch_length_L=1"),
+        ({"horizon_H": 1}, "horizon_H=1"),
+        ({"kl_balance": 1.5}, "kl_balance=1.5"),
+        ({"kl_balance": -0.1}, "kl_balance=-0.1"),
+        ({"model_size": "huge"}, "model_size='huge'"),
+        ({"model_overrides": {"width": 3}}, "model_overrides keys ['width']"),
+        ({"training_ratio": 16, "train_every": 5}, "both set"),
+        ({"training_ratio": -1.0}, "training_ratio=-1.0"),
+        ({"train_every": 0}, "train_every=0"),
+        ({"prefill_steps": 10}, "prefill_steps=10 must be >= batch_size_B·batch_length_L = 32"),
+        ({"replay_capacity": 16}, "replay_capacity=16"),
+        ({"actor_grad": "sideways"}, "actor_grad='sideways'"),
+        ({"reward_transform": "log"}, "reward_transform='log'"),
+        ({"actor_lr": 0.0}, "actor_lr=0.0"),
+        ({"weight_decay": 1.0}, "weight_decay=1.0"),
+        ({"gamma": 0.0}, "gamma=0.0"),
+        ({"slow_critic_update": 0}, "slow_critic_update=0"),
+    ],
+)
+def test_validate_names_the_incoherent_setting(training, fragment):
+    with pytest.raises(ValueError, match="DreamerV2Config") as info:
+        small_config(**training).validate()
+    assert fragment in str(info.value)
+
+
+def test_validate_rejects_uneven_batch_split_across_learners():
+    config = small_config(batch_size_B=6).learners(num_learners=4)
+    with pytest.raises(ValueError, match="batch_size_B=6 must be divisible by num_learners=4"):
+        config.validate()
+
+
+def test_validate_rejects_unnormalised_actions_and_train_batch_size():
+    with pytest.raises(ValueError, match="normalize_actions"):
+        small_config().environment(normalize_actions=False).validate()
+    with pytest.raises(ValueError, match="train_batch_size"):
+        small_config(train_batch_size=100).validate()
+
+
+def test_validate_checks_declared_spaces():
+    config = small_config().environment(
+        observation_space=gym.spaces.Dict({"dense": gym.spaces.Box(-1, 1, (3,)),
+                                           "mode": gym.spaces.Discrete(3)}),
+        action_space=gym.spaces.MultiDiscrete([2, 2]),
+    )
+    with pytest.raises(ValueError) as info:
+        config.validate()
+    message = str(info.value)
+    assert "observation_space['mode'] is Discrete" in message
+    assert "action_space is MultiDiscrete" in message
+
+
+def test_space_checks():
+    box = gym.spaces.Box(-1, 1, (3,), np.float32)
+    assert check_spaces(box, gym.spaces.Discrete(2)) == []
+    assert check_spaces(gym.spaces.Dict({"a": box}), box) == []
+    assert "finite" in check_spaces(box, gym.spaces.Box(-np.inf, np.inf, (2,)))[0]
+    assert "allowed: Box or Dict of Box" in check_spaces(gym.spaces.Discrete(3), box)[0]
+    assert resolve_actor_grad("auto", gym.spaces.Discrete(2)) == "reinforce"
+    assert resolve_actor_grad("auto", box) == "dynamics"
+    assert resolve_actor_grad("both", box) == "both"
