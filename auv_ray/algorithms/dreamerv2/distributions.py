@@ -49,7 +49,7 @@ class OneHotStraightThrough:
 
     def _straight_through(self, index: torch.Tensor) -> torch.Tensor:
         one_hot = F.one_hot(index, self.logits.shape[-1]).to(self.probs.dtype)
-        return one_hot + self.probs - self.probs.detach()
+        return one_hot + (self.probs - self.probs.detach())  # exactly one-hot forward
 
     def log_prob(self, one_hot: torch.Tensor) -> torch.Tensor:
         """Log-probability of one-hot values ``[..., classes]``; returns ``[...]``."""
@@ -107,7 +107,7 @@ class TruncatedNormalActor:
         u = (self._cdf_alpha + uniform * self._z).clamp(1e-7, 1.0 - 1e-7)
         value = self.loc + self.scale * torch.special.ndtri(u)
         clipped = value.clamp(self.low + _CLIP_EPS, self.high - _CLIP_EPS)
-        return value - value.detach() + clipped.detach()
+        return clipped.detach() + (value - value.detach())
 
     def mode(self) -> torch.Tensor:
         """Most likely action: the location (always inside [−1, 1] because of the tanh)."""

@@ -36,8 +36,9 @@ steps with actions from the actor on stop-gradient features::
 Gradient isolation: the world-model loss reaches only world-model parameters; the imagination
 runs with the world model's parameters frozen (``requires_grad`` off), so the actor loss
 backpropagates through the dynamics into the actor but gives the world model no gradient; the
-critic sees detached features. Randomness comes from per-device ``torch.Generator``s seeded from
-``model_config["seed"]`` (state in :meth:`DreamerV2Model.get_rng_state`).
+critic sees detached features. The initial weights and every sample come from
+``model_config["seed"]``: weights are drawn under a forked global RNG seeded with it, samples
+from per-device ``torch.Generator``s (state in :meth:`DreamerV2Model.get_rng_state`).
 """
 
 from __future__ import annotations
@@ -127,7 +128,9 @@ class DreamerV2Model(nn.Module):
         observation_space: Box (1-D or HWC image) or Dict of such Boxes.
         action_space: 1-D Box (actions normalised to [−1, 1]) or Discrete.
         model_config: ``{"model_size": "nano" | "small" | "thesis", <ModelSize field>: value,
-            "seed": int (default 0), "expl_noise": float (default 0.0)}``.
+            "seed": int or None, "expl_noise": float (default 0.0)}``. With ``seed`` None (the
+            default) the seed is drawn from the global torch RNG, so a globally seeded process
+            (RLlib ``debugging(seed=...)``) still gives the same result for the same seed.
     """
 
     def __init__(self, observation_space: gym.Space, action_space: gym.Space, model_config: dict):
@@ -152,21 +155,27 @@ class DreamerV2Model(nn.Module):
         self.expl_noise = float(model_config.get("expl_noise", 0.0))
         if not 0.0 <= self.expl_noise <= 1.0:
             raise ValueError(f"model_config['expl_noise'] must lie in [0, 1], got {self.expl_noise}")
-        seed = model_config.get("seed", 0)
-        if not isinstance(seed, int | np.integer):
-            raise ValueError(f"model_config['seed'] must be an integer, got {seed!r}")
+        seed = model_config.get("seed")
+        if seed is None:
+            # Derived from the global torch RNG, which RLlib seeds from `debugging(seed=...)`.
+            seed = int(torch.randint(0, 2**62, (1,)).item())
+        if not isinstance(seed, int | np.integer) or isinstance(seed, bool):
+            raise ValueError(f"model_config['seed'] must be an integer or None, got {seed!r}")
         self.seed = int(seed)
         self._generators: dict[str, torch.Generator] = {}
 
-        size = self.size
-        self.world_model = WorldModel(self.obs_shapes, self.action_dim, size)
-        feature_dim = self.world_model.feature_dim
-        self.actor = Actor(
-            feature_dim, self.action_dim, self.is_discrete, size.actor_units, size.actor_layers,
-            size.min_std,
-        )
-        self.critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
-        self.slow_critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
+        # Initial weights come from the seed too, without touching the global torch RNG.
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(self.seed)
+            size = self.size
+            self.world_model = WorldModel(self.obs_shapes, self.action_dim, size)
+            feature_dim = self.world_model.feature_dim
+            self.actor = Actor(
+                feature_dim, self.action_dim, self.is_discrete, size.actor_units,
+                size.actor_layers, size.min_std,
+            )
+            self.critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
+            self.slow_critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
         self.update_slow_critic()
         for p in self.slow_critic.parameters():
             p.requires_grad_(False)
