@@ -5,7 +5,7 @@ window or the environment. Per step it holds the full vessel state, the action, 
 terms as the environment computed them, and exactly the inputs of
 ``auv_ray.envs.reward.los_colav_reward``: the NED velocity, the unit vector to the look-ahead point,
 the rangefinder reading (distances, radial and lateral obstacle speeds, hit indices) and the
-collision / goal flags. Time alignment: row ``t`` of the per-step arrays is the transition
+collision / goal flags. On disk the inputs are float32, the rewards float64. Time alignment: row ``t`` of the per-step arrays is the transition
 ``state_t --action_t--> state_{t+1}``; ``states``, ``progress``, ``goal_distance_m`` and
 ``cross_track_error_m`` have one more row (row 0 is the state after ``reset``).
 """
@@ -36,6 +36,20 @@ _STEP_ARRAYS = (
 )
 _STATE_ARRAYS = ("states", "progress", "goal_distance_m", "cross_track_error_m")
 _STATIC_ARRAYS = ("ray_angles_body_rad", "path_points_m")
+# Inputs stored as float32 on disk (they are most of a file's size); rewards recomputed from a saved
+# file therefore match the recorded (float64) rewards within ~1e-6, and exactly in memory.
+_FLOAT32_ON_DISK = (
+    "states",
+    "progress",
+    "goal_distance_m",
+    "cross_track_error_m",
+    "velocity_ned_mps",
+    "lookahead_unit_ned",
+    "distances_m",
+    "radial_speed_mps",
+    "lateral_speed_mps",
+    "path_points_m",
+)
 
 
 @dataclass
@@ -97,6 +111,8 @@ class EpisodeRecording:
         }
         arrays = {name: getattr(self, name) for name in _STEP_ARRAYS + _STATE_ARRAYS + _STATIC_ARRAYS}
         arrays["hit_index"] = arrays["hit_index"].astype(np.int16)
+        for name in _FLOAT32_ON_DISK:
+            arrays[name] = arrays[name].astype(np.float32)
         np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
         return path
 
@@ -122,6 +138,8 @@ def load_recording(path: str | Path) -> EpisodeRecording:
     arrays["collision"] = arrays["collision"].astype(bool)
     arrays["reached_goal"] = arrays["reached_goal"].astype(bool)
     arrays["hit_index"] = arrays["hit_index"].astype(np.int64)
+    for name in _FLOAT32_ON_DISK:
+        arrays[name] = arrays[name].astype(np.float64)
     return EpisodeRecording(
         env_id=meta["env_id"],
         seed=meta["seed"],

@@ -1,0 +1,264 @@
+"""What the world model expects: ``python -m auv_ray.imagine --checkpoint PATH``.
+
+Runs the trained DreamerV2 agent (deterministic actions) for ``context + horizon`` steps per
+episode, feeds the first ``context`` real observations to the world model's posterior, imagines the
+next ``horizon`` steps open loop with the actions the agent actually took, and writes per episode
+under ``--out`` (default ``outputs/imagine``):
+
+- ``episode_K/strip.png``: rows truth / prediction / |error| at a readable subset of steps;
+- ``episode_K/truth_vs_prediction.gif``: the two side by side, step by step;
+- ``episode_K/dense.png``: each dense feature, truth against prediction;
+- ``episode_K/errors.csv``: per step ``image_mse`` and ``dense_mse`` (``context + horizon`` rows);
+
+and across episodes ``error_vs_horizon.csv``, ``error_vs_horizon.png`` and ``summary.md``.
+Time alignment: observation ``t`` is what the agent saw before its action ``a_t``; the model
+receives ``a_{t-1}`` with observation ``t`` (zero at the episode start), so the imagined step
+``C + k`` is driven by ``a_{C+k-1}``. Episode ``K`` is reset with seed ``S + K``.
+
+``PATH`` may be an RLlib algorithm checkpoint folder, a Tune trial folder (its latest
+``checkpoint_*`` is used) or the module folder ``<ckpt>/learner_group/learner/rl_module/default_policy``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import pickle
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_ray.interpret import imagination
+
+logger = logging.getLogger(__name__)
+
+MODULE_SUBDIR = Path("learner_group") / "learner" / "rl_module" / "default_policy"
+DREAMER_ALGORITHM = "DreamerV2"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint path that cannot be used (missing, not RLlib, or the wrong algorithm)."""
+
+
+@dataclass(frozen=True)
+class ResolvedCheckpoint:
+    algorithm_dir: Path | None  # the algorithm checkpoint (None when given only a module folder)
+    module_dir: Path
+    algorithm: str  # the Algorithm class name, e.g. "DreamerV2" or "PPO"
+    env_id: str | None
+    env_config: dict[str, Any]
+
+
+def _latest_checkpoint(trial_dir: Path) -> Path | None:
+    candidates = sorted(trial_dir.glob("checkpoint_*"), key=lambda p: p.name)
+    return candidates[-1] if candidates else None
+
+
+def resolve_checkpoint(path: str | Path) -> ResolvedCheckpoint:
+    """Find the module folder and the training config behind ``path`` (see the module docstring)."""
+    path = Path(path)
+    if not path.exists():
+        raise CheckpointError(f"checkpoint path does not exist: {path}")
+    algorithm_dir: Path | None = None
+    if (path / "rllib_checkpoint.json").is_file() and (path / MODULE_SUBDIR).is_dir():
+        algorithm_dir = path
+    elif (path / "progress.csv").is_file() or any(path.glob("checkpoint_*")):
+        algorithm_dir = _latest_checkpoint(path)
+        if algorithm_dir is None:
+            raise CheckpointError(f"{path} is a Tune trial folder without any checkpoint_* inside")
+    elif (path / "module_state.pkl").exists() or (path / "class_and_ctor_args.pkl").is_file():
+        module_dir = path
+        return ResolvedCheckpoint(None, module_dir, _module_algorithm(module_dir), None, {})
+    else:
+        raise CheckpointError(
+            f"{path} is not an RLlib checkpoint (expected rllib_checkpoint.json and {MODULE_SUBDIR})"
+        )
+    module_dir = algorithm_dir / MODULE_SUBDIR
+    if not module_dir.is_dir():
+        raise CheckpointError(f"{algorithm_dir} has no RLModule folder {MODULE_SUBDIR}")
+    algorithm, env_id, env_config = _algorithm_config(algorithm_dir)
+    return ResolvedCheckpoint(algorithm_dir, module_dir, algorithm, env_id, env_config)
+
+
+def _algorithm_config(algorithm_dir: Path) -> tuple[str, str | None, dict[str, Any]]:
+    with (algorithm_dir / "class_and_ctor_args.pkl").open("rb") as handle:
+        stored = pickle.load(handle)
+    config = stored["ctor_args_and_kwargs"][0][0]
+    if not isinstance(config, dict):
+        config = config.to_dict()
+    env_id = config.get("env")
+    return stored["class"].__name__, env_id if isinstance(env_id, str) else None, dict(config.get("env_config") or {})
+
+
+def _module_algorithm(module_dir: Path) -> str:
+    with (module_dir / "class_and_ctor_args.pkl").open("rb") as handle:
+        module_class = pickle.load(handle)["class"]
+    return DREAMER_ALGORITHM if module_class.__name__ == "DreamerV2TorchRLModule" else module_class.__name__
+
+
+def load_world_model(checkpoint: ResolvedCheckpoint):
+    """The ``DreamerV2Model`` inside the checkpoint's RLModule, or a clear wrong-algorithm error."""
+    if checkpoint.algorithm != DREAMER_ALGORITHM:
+        raise CheckpointError(
+            f"{checkpoint.module_dir} holds a {checkpoint.algorithm} policy; imagine needs a "
+            f"{DREAMER_ALGORITHM} checkpoint (only it has a world model)"
+        )
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    from auv_ray.algorithms.dreamerv2 import DreamerV2TorchRLModule
+
+    module = RLModule.from_checkpoint(str(checkpoint.module_dir))
+    if not isinstance(module, DreamerV2TorchRLModule):
+        raise CheckpointError(
+            f"{checkpoint.module_dir} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint"
+        )
+    module.eval()
+    return module.model
+
+
+@dataclass
+class EpisodeWindow:
+    """The real steps of one episode window: observations [T, ...] and actions taken [T, A]."""
+
+    obs: dict[str, np.ndarray]
+    actions: np.ndarray
+
+
+def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
+    """Act with the model's policy (mode) for up to ``n_steps`` observations."""
+    import torch
+
+    obs, _ = env.reset(seed=seed)
+    state = model.initial_state(1)
+    is_first = torch.ones(1)
+    observations: list[dict[str, np.ndarray]] = []
+    actions: list[np.ndarray] = []
+    for _ in range(n_steps):
+        observations.append({k: np.asarray(v) for k, v in obs.items()})
+        obs_tensor = {k: torch.as_tensor(np.asarray(v)).unsqueeze(0) for k, v in obs.items()}
+        action, state = model.act(obs_tensor, state, is_first, explore=False)
+        is_first = torch.zeros(1)
+        action_np = action[0].numpy()
+        actions.append(action_np)
+        obs, _, terminated, truncated, _ = env.step(action_np)
+        if terminated or truncated:
+            break
+    return EpisodeWindow(
+        obs={k: np.stack([o[k] for o in observations]) for k in observations[0]},
+        actions=np.stack(actions),
+    )
+
+
+def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.ndarray]:
+    """Decoded predictions for every step of ``window`` (posterior on ``context``, prior after)."""
+    import torch
+
+    n_steps = len(window.actions)
+    prev_actions_T = np.zeros_like(window.actions)
+    prev_actions_T[1:] = window.actions[:-1]
+    context_obs = {k: torch.as_tensor(v[:context]).unsqueeze(0) for k, v in window.obs.items()}
+    is_first = torch.zeros(1, context)
+    is_first[0, 0] = 1.0
+    out = model.imagine_future(
+        context_obs,
+        torch.as_tensor(prev_actions_T[:context]).unsqueeze(0),
+        is_first,
+        torch.as_tensor(prev_actions_T[context:n_steps]).unsqueeze(0),
+    )
+    return {k: v[0].detach().cpu().numpy() for k, v in out.items()}
+
+
+def write_episode(
+    out_dir: Path, window: EpisodeWindow, predicted: dict[str, np.ndarray], context: int, dense_names
+) -> dict[str, np.ndarray]:
+    """All per-episode pictures and the error CSV; returns the per-step errors."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    true_images = window.obs.get("image")
+    pred_images = predicted.get("image")
+    true_dense = window.obs.get("dense")
+    pred_dense = predicted.get("dense")
+    errors = imagination.per_step_errors(true_images, pred_images, true_dense, pred_dense)
+    imagination.write_errors_csv(errors, context, out_dir / "errors.csv")
+    if true_images is not None and pred_images is not None:
+        imagination.image_strip(true_images, pred_images, context, out_dir / "strip.png")
+        imagination.truth_vs_prediction_gif(true_images, pred_images, context, out_dir / "truth_vs_prediction.gif")
+    if true_dense is not None and pred_dense is not None:
+        imagination.dense_plot(true_dense, pred_dense, context, dense_names, out_dir / "dense.png")
+    return errors
+
+
+def run(
+    checkpoint_path: str | Path,
+    env_id: str | None = None,
+    seed: int = 0,
+    context: int = 5,
+    horizon: int = 45,
+    episodes: int = 3,
+    out_dir: str | Path = "outputs/imagine",
+) -> dict[str, Any]:
+    """The whole tool as a function; returns the horizon summary it writes."""
+    if context < 1 or horizon < 1 or episodes < 1:
+        raise ValueError(f"context, horizon and episodes must be >= 1, got {context}, {horizon}, {episodes}")
+    import gymnasium as gym
+    import torch
+
+    from auv_ray.envs.navigation import DENSE_FEATURE_NAMES
+    from auv_ray.experiments.environments import split_env_config
+
+    torch.set_num_threads(1)
+    checkpoint = resolve_checkpoint(checkpoint_path)
+    model = load_world_model(checkpoint)
+    env_id = env_id or checkpoint.env_id
+    if env_id is None:
+        raise CheckpointError(f"{checkpoint_path} does not say which env it was trained on; pass --env")
+    env_config, _ = split_env_config(checkpoint.env_config)
+    env = gym.make(env_id, config=env_config)
+    out = Path(out_dir)
+    all_errors = []
+    try:
+        for episode in range(episodes):
+            window = run_episode(env, model, seed + episode, context + horizon)
+            if len(window.actions) <= context:
+                logger.warning("episode %d ended after %d steps, before imagination began; skipped", episode, len(window.actions))
+                continue
+            predicted = imagine_window(model, window, context)
+            all_errors.append(write_episode(out / f"episode_{episode}", window, predicted, context, DENSE_FEATURE_NAMES))
+    finally:
+        env.close()
+    if not all_errors:
+        raise ValueError(f"every episode ended within the {context}-step context; nothing was imagined")
+    summary = imagination.horizon_summary(all_errors, context)
+    imagination.write_summary_csv(summary, out / "error_vs_horizon.csv")
+    imagination.plot_summary(summary, context, out / "error_vs_horizon.png")
+    (out / "summary.md").write_text(imagination.summary_markdown(summary, context, str(checkpoint_path)))
+    return summary
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m auv_ray.imagine", description="World-model predictions against reality, as pictures.")
+    parser.add_argument("--checkpoint", required=True, help="DreamerV2 checkpoint (algorithm, trial or module folder)")
+    parser.add_argument("--env", default=None, help="env id (default: the one the checkpoint was trained on)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 (episode K uses seed + K)")
+    parser.add_argument("--context", type=int, default=5, help="real steps observed before imagining (thesis: 5)")
+    parser.add_argument("--horizon", type=int, default=45, help="imagined steps (thesis: 45)")
+    parser.add_argument("--episodes", type=int, default=3, help="episodes to picture")
+    parser.add_argument("--out", default="outputs/imagine", help="output folder")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        run(args.checkpoint, args.env, args.seed, args.context, args.horizon, args.episodes, args.out)
+    except (CheckpointError, FileNotFoundError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"pictures and summary: {Path(args.out) / 'summary.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
