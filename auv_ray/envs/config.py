@@ -14,19 +14,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-try:
-    from auv_ray.envs.reward import DEFAULT_REWARD_PRESET, REWARD_PARAM_RANGES, REWARD_PRESETS
-except ImportError:  # interim until the reward module is in the tree
-    DEFAULT_REWARD_PRESET = "gym-auv-fe7dbb9"
-    REWARD_PRESETS = {
-        "gym-auv-fe7dbb9": {"reward_scale": 0.6, "path_reward_scale": 2.5, "collision": -500.0},
-        "thesis": {"reward_scale": 1.0, "path_reward_scale": 1.5, "collision": -500.0},
-    }
-    REWARD_PARAM_RANGES = {
-        "reward_scale": (0.0, 100.0),
-        "path_reward_scale": (0.0, 100.0),
-        "collision": (-1e6, 0.0),
-    }
+from auv_ray.envs import reward
+from auv_ray.envs.reward import DEFAULT_REWARD_PRESET, REWARD_PARAM_RANGES, REWARD_PRESETS
 
 
 class ConfigKeyError(KeyError):
@@ -138,10 +127,9 @@ def resolve_config(user: Mapping[str, Any] | None = None) -> dict[str, Any]:
 
 def reward_params(config: Mapping[str, Any]) -> dict[str, float]:
     """The reward parameters of a resolved config: its preset with the overrides applied."""
-    reward = config["reward"]
-    params = dict(REWARD_PRESETS[reward["preset"]])
-    params.update({k: float(v) for k, v in reward.items() if k != "preset"})
-    return params
+    section = dict(config["reward"])
+    preset = section.pop("preset")
+    return reward.reward_params(preset, **{k: float(v) for k, v in section.items()})
 
 
 def _merge_into(base: dict[str, Any], user: Mapping[str, Any], prefix: str) -> None:
@@ -191,9 +179,7 @@ def _validate_leaf(dotted: str, value: Any, kind: str, allowed: Any) -> None:
         raise ConfigValueError(f"env config '{dotted}' must be a finite number, got {value!r}")
     low, high = allowed
     if not low <= value <= high:
-        raise ConfigValueError(
-            f"env config '{dotted}' must be in [{low}, {high}], got {value!r}"
-        )
+        raise ConfigValueError(f"env config '{dotted}' must be in [{low}, {high}], got {value!r}")
 
 
 def _validate_reward(reward: Mapping[str, Any]) -> None:

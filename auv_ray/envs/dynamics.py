@@ -49,7 +49,9 @@ HULL_BODY_M = np.array(
     ]
 )
 
-_ALLOCATION_GAIN = 1.0 / (2.0 * LEVER_ARM_M)  # pseudo-inverse of B: F1,2 = X/2 +- N/(2 l) = 1.2658 N
+_ALLOCATION_GAIN = 1.0 / (
+    2.0 * LEVER_ARM_M
+)  # pseudo-inverse of B: F1,2 = X/2 +- N/(2 l) = 1.2658 N
 
 
 def wrap_angle(angle_rad: float) -> float:
