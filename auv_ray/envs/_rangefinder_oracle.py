@@ -11,7 +11,8 @@ two ways:
   quarter, which is what gym-auv does (used by the speed benchmark, and by a test that checks the
   buffered distance brackets the exact one within the polygon's sagitta).
 
-A sensor inside or on an obstacle reads 0 for that obstacle, as in ``Rangefinder``.
+A sensor inside or on an obstacle reads 0 for that obstacle, as in ``Rangefinder`` (for circles,
+"on" means within ``CONTACT_TOLERANCE_M`` outside, the same convention).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
-from auv_ray.envs.rangefinder import RangefinderReading, ray_angles
+from auv_ray.envs.rangefinder import CONTACT_TOLERANCE_M, RangefinderReading, ray_angles
 from auv_ray.envs.scene import Scene
 
 
@@ -88,9 +89,9 @@ def oracle_measure(
 def _analytic_circle(px, py, dx, dy, cx, cy, r):
     """Near root of |p + t d - c| = r for t >= 0, 0 inside, None when missed."""
     ox, oy = px - cx, py - cy
-    c = ox * ox + oy * oy - r * r
-    if c <= 0.0:
+    if math.hypot(ox, oy) <= r + CONTACT_TOLERANCE_M:
         return 0.0
+    c = ox * ox + oy * oy - r * r
     b = ox * dx + oy * dy
     disc = b * b - c
     if disc < 0.0 or b >= 0.0:

@@ -10,8 +10,8 @@ and not gym-auv's 17-vertex ring) and the moving vessels' hull polygons (interse
 Both are vectorised over rays x obstacles after a cheap prune: an obstacle whose enclosing circle
 lies entirely beyond ``range_m`` is skipped. Rays are fresh every call; there is no stale reading.
 
-Inside an obstacle: if the sensor lies inside (or on the boundary of) an obstacle, every ray reads
-0 m for that obstacle. gym-auv would instead report the exit point through the boundary; a sensor
+Inside an obstacle: if the sensor lies inside (or on the boundary of, for circles within
+``CONTACT_TOLERANCE_M``) an obstacle, every ray reads 0 m for that obstacle. gym-auv would instead report the exit point through the boundary; a sensor
 inside a hull is a collision, and 0 m says so on every ray.
 
 Obstacle velocity (thesis ``v_y``): for a ray that hits a moving vessel, the vessel's **absolute**
@@ -30,6 +30,7 @@ import numpy as np
 from auv_ray.envs.scene import Scene
 
 COLLISION_DISTANCE_M = 1.255  # own vessel width [m]: a ray closer than this is a collision
+CONTACT_TOLERANCE_M = 1e-9  # a sensor this close outside a circle counts as touching it [m]
 
 
 @dataclass(frozen=True)
@@ -146,7 +147,7 @@ def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
 def _ray_circle_distances(dirs_R_2, rel_C_2, radii_C) -> np.ndarray:
     """[R, C] distance along each ray to each circle boundary (sensor at the origin), inf if missed.
 
-    A sensor inside or on a circle reads 0 on every ray for that circle. The near root is computed
+    A sensor inside or on a circle (within ``CONTACT_TOLERANCE_M``) reads 0 on every ray for it. The near root is computed
     in the cancellation-free form ``(|c|^2 - r^2) / (t_ca + sqrt(r^2 - p^2))``.
     """
     rx, ry = rel_C_2[:, 0], rel_C_2[:, 1]
@@ -157,10 +158,10 @@ def _ray_circle_distances(dirs_R_2, rel_C_2, radii_C) -> np.ndarray:
     disc = (radii_C - np.abs(perp)) * (radii_C + np.abs(perp))
     power_C = (dist_C - radii_C) * (dist_C + radii_C)  # |c|^2 - r^2 > 0 outside
     hit = (disc >= 0.0) & (t_ca > 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         t = power_C / (t_ca + np.sqrt(np.maximum(disc, 0.0)))
     t = np.where(hit, t, np.inf)
-    inside_C = dist_C <= radii_C
+    inside_C = dist_C <= radii_C + CONTACT_TOLERANCE_M
     if inside_C.any():
         t[:, inside_C] = 0.0
     return t
@@ -185,7 +186,7 @@ def _ray_polygon_distances(dirs_R_2, hulls_V_K_2) -> np.ndarray:
     num_u = ax * dy - ay * dx  # [R, S] cross(a, d)
     edge_len_S = np.sqrt(ex * ex + ey * ey)
     parallel = np.abs(denom) <= 1e-12 * edge_len_S
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         t = num_t / denom
         u = num_u / denom
     hit = (~parallel) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
