@@ -8,7 +8,14 @@ import auv_ray.envs  # noqa: F401
 from auv_ray import play as play_cli
 from auv_ray.interpret.recording import load_recording
 from auv_ray.interpret.reward_replay import recompute_rewards
-from auv_ray.play import PANEL_WIDTH_PX, PlayWindow, ScriptedKeys, keys_to_action, play, recording_path
+from auv_ray.play import (
+    PANEL_WIDTH_PX,
+    PlayWindow,
+    ScriptedKeys,
+    keys_to_action,
+    play,
+    recording_path,
+)
 
 
 @pytest.mark.parametrize(
