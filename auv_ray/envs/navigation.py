@@ -1,0 +1,107 @@
+"""Path-following quantities and the dense observation (thesis Table 3.1), scaled to [-1, 1].
+
+``navigate`` computes, for the own vessel's position and heading, the nearest-point arclength s_bar
+(eq. 3.2), the look-ahead point p(min(L, s_bar + Delta)), the heading error toward it (eq. 3.3), the
+look-ahead heading error against the path direction there (eq. 3.4), the signed cross-track error
+(eq. 3.6), the progress alpha = s_bar / L (eq. 3.7) and the distance to the path end.
+
+``dense_features`` turns them into the 7 dense features, each divided by a documented scale so that
+normal operation stays inside [-1, 1] (gym-auv clipped raw values, so surge saturated at 1 m/s and
+the heading errors at 1 rad), and clipped to [-1, 1]:
+
+    index  feature                            scale
+    0      surge u                            2 m/s      (full-thrust steady state 1.29 m/s)
+    1      sway v                             0.5 m/s    (|v| < 0.1 m/s in a full turn)
+    2      yaw rate r                         0.2 rad/s  (full-turn steady state 0.087 rad/s)
+    3      cross-track error y_e              150 m      (the look-ahead distance)
+    4      heading error to look-ahead point  pi rad     (exact range)
+    5      look-ahead heading error           pi rad     (exact range)
+    6      progress alpha                     1          (already in [0, 1])
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from auv_ray.envs.path import Path
+
+SURGE_SCALE_MPS = 2.0
+SWAY_SCALE_MPS = 0.5
+YAW_RATE_SCALE_RADPS = 0.2
+CROSS_TRACK_SCALE_M = 150.0
+ANGLE_SCALE_RAD = math.pi
+DENSE_FEATURE_NAMES = (
+    "surge",
+    "sway",
+    "yaw_rate",
+    "cross_track_error",
+    "heading_error",
+    "lookahead_heading_error",
+    "progress",
+)
+N_DENSE = len(DENSE_FEATURE_NAMES)
+
+
+@dataclass(frozen=True)
+class Navigation:
+    """Where the vessel is relative to the path."""
+
+    s_bar_m: float  # arclength of the nearest path point [m]
+    progress: float  # s_bar / L in [0, 1]
+    cross_track_error_m: float  # signed, positive to starboard of the path (eq. 3.6) [m]
+    heading_error_rad: float  # bearing of the look-ahead point minus heading, wrapped [rad]
+    lookahead_heading_error_rad: float  # path direction at the look-ahead point minus heading [rad]
+    lookahead_unit_ned: np.ndarray  # [2] unit vector from the vessel to the look-ahead point
+    goal_distance_m: float  # distance to the path end [m]
+
+
+def _wrap(angle_rad: float) -> float:
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def navigate(
+    path: Path, position_m: np.ndarray, heading_rad: float, lookahead_m: float
+) -> Navigation:
+    """Path-following quantities for a vessel at ``position_m`` with heading ``heading_rad``."""
+    s_bar = path.project(position_m)
+    s_lookahead = min(path.length_m, s_bar + lookahead_m)
+    lookahead_point = path.position(s_lookahead)
+    to_lookahead = lookahead_point - position_m
+    distance = math.hypot(to_lookahead[0], to_lookahead[1])
+    chi_lookahead = path.direction(s_lookahead)
+    if distance > 1e-9:
+        unit = to_lookahead / distance
+        bearing = math.atan2(to_lookahead[1], to_lookahead[0])
+    else:
+        unit = np.array([math.cos(chi_lookahead), math.sin(chi_lookahead)])
+        bearing = chi_lookahead
+    end = path.end_m
+    return Navigation(
+        s_bar_m=s_bar,
+        progress=min(1.0, max(0.0, s_bar / path.length_m)),
+        cross_track_error_m=path.cross_track_error(position_m, s_bar),
+        heading_error_rad=_wrap(bearing - heading_rad),
+        lookahead_heading_error_rad=_wrap(chi_lookahead - heading_rad),
+        lookahead_unit_ned=unit,
+        goal_distance_m=math.hypot(end[0] - position_m[0], end[1] - position_m[1]),
+    )
+
+
+def dense_features(navigation: Navigation, state: np.ndarray) -> np.ndarray:
+    """[7] float32 dense observation in [-1, 1]: u, v, r, y_e, heading errors, progress (scaled)."""
+    features = np.array(
+        [
+            state[3] / SURGE_SCALE_MPS,
+            state[4] / SWAY_SCALE_MPS,
+            state[5] / YAW_RATE_SCALE_RADPS,
+            navigation.cross_track_error_m / CROSS_TRACK_SCALE_M,
+            navigation.heading_error_rad / ANGLE_SCALE_RAD,
+            navigation.lookahead_heading_error_rad / ANGLE_SCALE_RAD,
+            navigation.progress,
+        ],
+        dtype=np.float32,
+    )
+    return np.clip(features, -1.0, 1.0, out=features)
