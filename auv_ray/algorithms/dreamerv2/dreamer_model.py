@@ -210,7 +210,8 @@ class DreamerV2Model(nn.Module):
         return self._generators[key]
 
     def get_rng_state(self) -> dict[str, torch.Tensor]:
-        """Generator states per device (for exact checkpoint restore)."""
+        """Generator states per device (for exact checkpoint restore); includes the model's device."""
+        self.generator(self._device())
         return {key: gen.get_state() for key, gen in self._generators.items()}
 
     def set_rng_state(self, state: dict[str, torch.Tensor]) -> None:
