@@ -1,0 +1,148 @@
+"""Environment speed: median step and reset, and the rangefinder against the brute-force oracle.
+
+Plain script (``python benchmarks/env_step.py [--steps N] [--profile]``). It prints a Markdown
+table. Timings on a shared machine are noisy, so every rangefinder number is also given as a ratio
+against the shapely brute-force oracle measured in the same process, on the same scenes.
+
+Targets (2 cores): MovingObstacles step <= 1.5 ms median (image + dense + rangefinder reward),
+reset <= 15 ms, rangefinder >= 50x faster than the oracle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import statistics
+import time
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import auv_ray.envs  # noqa: E402, F401  (registers the ids)
+from auv_ray.envs._rangefinder_oracle import oracle_measure  # noqa: E402
+from auv_ray.envs.rangefinder import Rangefinder  # noqa: E402
+
+ENV_IDS = ("auv_ray/MovingObstacles-v0", "auv_ray/TestScenario2-v0")
+TARGET_STEP_MS = 1.5
+TARGET_RESET_MS = 15.0
+TARGET_RANGEFINDER_SPEEDUP = 50.0
+
+
+def _median_ms(samples_s: list[float]) -> float:
+    return 1e3 * statistics.median(samples_s)
+
+
+def time_env(env_id: str, n_steps: int, n_resets: int, seed: int = 0) -> dict[str, float]:
+    """Median reset and step times [ms] with a steady full-thrust, gently turning policy."""
+    env = gym.make(env_id)
+    resets, steps, scenes = [], [], []
+    env.reset(seed=seed)
+    for k in range(n_resets):
+        t0 = time.perf_counter()
+        env.reset(seed=seed + k)
+        resets.append(time.perf_counter() - t0)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    action = np.array([1.0, 0.0], dtype=np.float32)
+    episode_steps = 0
+    while len(steps) < n_steps:
+        action[1] = np.clip(action[1] + rng.normal(0.0, 0.2), -1.0, 1.0)
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        steps.append(time.perf_counter() - t0)
+        episode_steps += 1
+        if episode_steps % 25 == 0:
+            scenes.append(env.unwrapped._scene)
+        if terminated or truncated:
+            env.reset(seed=seed + len(steps))
+            episode_steps = 0
+    env.close()
+    return {"reset_ms": _median_ms(resets), "step_ms": _median_ms(steps), "scenes": scenes}
+
+
+def time_rangefinder(scenes, repeats: int = 20, oracle_scenes: int = 8) -> dict[str, float]:
+    """Median per-scene time of the rangefinder and of the shapely oracle on the same scenes."""
+    rf = Rangefinder()
+    fast = []
+    for scene in scenes:
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            rf.measure(scene)
+        fast.append((time.perf_counter() - t0) / repeats)
+    picked = list(range(0, len(scenes), max(1, len(scenes) // oracle_scenes)))[:oracle_scenes]
+    slow, max_err_m = [], 0.0
+    for scene in (scenes[i] for i in picked):
+        t0 = time.perf_counter()
+        reference = oracle_measure(scene, rf.n_rays, rf.range_m, circles="shapely")
+        slow.append(time.perf_counter() - t0)
+        exact = oracle_measure(scene, rf.n_rays, rf.range_m, circles="analytic")
+        max_err_m = max(
+            max_err_m, float(np.abs(rf.measure(scene).distances_m - exact.distances_m).max())
+        )
+        del reference
+    fast_picked = [fast[i] for i in picked]
+    return {
+        "rangefinder_ms": _median_ms(fast),
+        "oracle_ms": _median_ms(slow),
+        "speedup": statistics.median(s / f for s, f in zip(slow, fast_picked, strict=True)),
+        "max_error_m": max_err_m,
+    }
+
+
+def profile_steps(env_id: str, n_steps: int) -> None:
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    for _ in range(n_steps):
+        _, _, terminated, truncated, _ = env.step(np.array([1.0, 0.1], dtype=np.float32))
+        if terminated or truncated:
+            env.reset()
+    profiler.disable()
+    pstats.Stats(profiler).sort_stats("cumulative").print_stats(25)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=2000, help="env steps timed per id")
+    parser.add_argument("--resets", type=int, default=50, help="resets timed per id")
+    parser.add_argument("--profile", action="store_true", help="cProfile MovingObstacles steps")
+    args = parser.parse_args()
+
+    rows = []
+    for env_id in ENV_IDS:
+        env_times = time_env(env_id, args.steps, args.resets)
+        rf_times = time_rangefinder(env_times.pop("scenes"))
+        rows.append((env_id, env_times, rf_times))
+
+    print(
+        "| Env | step median [ms] | reset median [ms] | rangefinder [ms] | shapely oracle [ms] "
+        "| oracle / rangefinder | max error vs exact [m] |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for env_id, e, r in rows:
+        print(
+            f"| {env_id} | {e['step_ms']:.3f} | {e['reset_ms']:.2f} | {r['rangefinder_ms']:.3f} "
+            f"| {r['oracle_ms']:.1f} | {r['speedup']:.0f}x | {r['max_error_m']:.1e} |"
+        )
+    mo = rows[0]
+    print()
+    print(
+        f"Targets (MovingObstacles): step {mo[1]['step_ms']:.3f} <= {TARGET_STEP_MS} ms "
+        f"[{'met' if mo[1]['step_ms'] <= TARGET_STEP_MS else 'MISSED'}], "
+        f"reset {mo[1]['reset_ms']:.2f} <= {TARGET_RESET_MS} ms "
+        f"[{'met' if mo[1]['reset_ms'] <= TARGET_RESET_MS else 'MISSED'}], "
+        f"rangefinder {mo[2]['speedup']:.0f}x >= {TARGET_RANGEFINDER_SPEEDUP:.0f}x "
+        f"[{'met' if mo[2]['speedup'] >= TARGET_RANGEFINDER_SPEEDUP else 'MISSED'}]"
+    )
+    if args.profile:
+        profile_steps(ENV_IDS[0], 500)
+
+
+if __name__ == "__main__":
+    main()
