@@ -1,0 +1,82 @@
+"""Evaluate one checkpoint end to end: run seeded episodes, compute metrics, write the report."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from auv_ray.evaluation.checkpoints import CheckpointInfo
+from auv_ray.evaluation.plots import plot_trajectory
+from auv_ray.evaluation.report import (
+    compute_metrics,
+    write_episodes_csv,
+    write_metrics_json,
+    write_summary_md,
+)
+from auv_ray.evaluation.rollout import EpisodeRecord, run_jobs, split_jobs
+from auv_ray.evaluation.stats import Estimate
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """Where the report went and what it says."""
+
+    out_dir: Path
+    metrics: dict[str, Estimate]
+    records: list[EpisodeRecord]
+
+
+def default_workers() -> int:
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def evaluate_checkpoint(
+    checkpoint: CheckpointInfo,
+    out_dir: str | Path,
+    *,
+    episodes: int = 500,
+    seed: int = 0,
+    env_id: str | None = None,
+    render: int = 4,
+    num_workers: int | None = None,
+) -> EvaluationResult:
+    """Run ``episodes`` episodes (seeds ``seed`` .. ``seed + episodes - 1``) of ``checkpoint``'s
+    policy on ``env_id`` (default: the env it trained on, same env config) and write the report
+    with pictures of the first ``render`` episodes into ``out_dir``."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if render < 0:
+        raise ValueError(f"render must be >= 0, got {render}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    env = env_id or checkpoint.env_id
+    jobs = split_jobs(
+        checkpoint.module_path,
+        env,
+        checkpoint.env_config,
+        episodes=episodes,
+        base_seed=seed,
+        num_workers=num_workers or default_workers(),
+        record_below=render,
+    )
+    records = run_jobs(jobs)
+    metrics = compute_metrics(records)
+    header = {
+        "checkpoint": str(checkpoint.path),
+        "algorithm": checkpoint.algorithm,
+        "trial": checkpoint.trial,
+        "env": env,
+        "env_config": checkpoint.env_config,
+        "episodes": episodes,
+        "seed": seed,
+    }
+    pictures = [
+        plot_trajectory(r, out / "trajectories" / f"episode_{r.index:03d}.png")
+        for r in records
+        if r.index < render
+    ]
+    write_metrics_json(out / "metrics.json", metrics, header)
+    write_episodes_csv(out / "episodes.csv", records)
+    write_summary_md(out / "summary.md", metrics, header, pictures)
+    return EvaluationResult(out_dir=out, metrics=metrics, records=records)

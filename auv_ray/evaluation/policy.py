@@ -1,0 +1,76 @@
+"""A trained RLModule acting in a plain Gymnasium loop: deterministic actions, stateful for
+DreamerV2 (h, z and the previous action carried between steps, reset at each episode).
+
+The inputs mirror RLlib's env-to-module pipeline for one env: a batch of one observation
+(``[1, ...]``), for stateful modules also ``state_in`` and ``is_first``; outputs are either
+``actions`` (DreamerV2) or ``action_dist_inputs`` (PPO; the distribution's deterministic mode).
+Box actions are unsquashed from [-1, 1] to the env's bounds and clipped, like RLlib's
+``normalize_actions``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from ray.rllib.core.columns import Columns
+from ray.rllib.core.rl_module.rl_module import RLModule
+from ray.rllib.utils.spaces.space_utils import unsquash_action
+
+
+class ModulePolicy:
+    """Deterministic policy of an RLModule loaded from its checkpoint folder."""
+
+    def __init__(self, module: RLModule, action_space: gym.Space):
+        self.module = module
+        self.action_space = action_space
+        self._stateful = module.is_stateful()
+        self._state: dict[str, torch.Tensor] | None = None
+        self._is_first = True
+
+    @classmethod
+    def from_checkpoint(cls, module_path: str | Path, action_space: gym.Space) -> ModulePolicy:
+        module = RLModule.from_checkpoint(str(module_path))
+        module.eval()
+        return cls(module, action_space)
+
+    def reset(self, seed: int) -> None:
+        """Start an episode: zero recurrent state; reseed the module's sampling if it has one."""
+        if self._stateful:
+            self._state = {k: v.unsqueeze(0) for k, v in self.module.get_initial_state().items()}
+        self._is_first = True
+        reseed = getattr(self.module, "reseed", None)
+        if callable(reseed):
+            reseed(seed)
+
+    def act(self, obs: Any) -> np.ndarray:
+        batch: dict[str, Any] = {Columns.OBS: _batch_of_one(obs)}
+        if self._stateful:
+            batch[Columns.STATE_IN] = self._state
+            batch["is_first"] = torch.tensor([1.0 if self._is_first else 0.0])
+        with torch.no_grad():
+            out = self.module.forward_inference(batch)
+        if self._stateful:
+            self._state = out[Columns.STATE_OUT]
+        self._is_first = False
+        if Columns.ACTIONS in out:
+            action = out[Columns.ACTIONS]
+        else:
+            dist_cls = self.module.get_inference_action_dist_cls()
+            action = (
+                dist_cls.from_logits(out[Columns.ACTION_DIST_INPUTS]).to_deterministic().sample()
+            )
+        action = action.detach().cpu().numpy()[0]
+        if isinstance(self.action_space, gym.spaces.Box):
+            action = np.asarray(unsquash_action(action, self.action_space), dtype=np.float32)
+            action = np.clip(action, self.action_space.low, self.action_space.high)
+        return action
+
+
+def _batch_of_one(obs: Any) -> Any:
+    if isinstance(obs, dict):
+        return {k: _batch_of_one(v) for k, v in obs.items()}
+    return torch.from_numpy(np.ascontiguousarray(obs)).unsqueeze(0)
