@@ -293,7 +293,7 @@ class DreamerV2Config(AlgorithmConfig):
         return super()._model_config_auto_includes | {
             "model_size": self.model_size,
             "model_overrides": dict(self.model_overrides),
-            "seed": 0 if self.seed is None else int(self.seed),
+            "seed": None if self.seed is None else int(self.seed),
             "expl_noise": float(self.expl_noise),
             "dreamer_hyper": self.loss_hyperparameters(),
         }

@@ -53,7 +53,7 @@ class DreamerV2TorchRLModule(TorchRLModule):
         model_config = {
             "model_size": config.get("model_size", "small"),
             **overrides,
-            "seed": int(config.get("seed", 0)),
+            "seed": config.get("seed"),
             "expl_noise": float(config.get("expl_noise", 0.0)),
         }
         self.model = DreamerV2Model(self.observation_space, self.action_space, model_config)
