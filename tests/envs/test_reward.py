@@ -150,3 +150,110 @@ def test_bad_parameters_are_rejected_by_name():
 def test_non_finite_inputs_raise():
     with pytest.raises(ValueError, match="path"):
         _reward(reward_params("thesis"), (np.nan, 0.0))
+
+
+# ------------------------------------------------- thesis eq. 3.16 on scripted trajectories
+
+SUCCESS_SEED = 0  # PathFollowing seed for still / circle / backwards / success
+PROGRESS_SEEDS = range(1, 10)  # MovingObstacles seeds searched for a collision after progress
+
+
+def _wrap(angle_rad):
+    return (angle_rad + np.pi) % (2 * np.pi) - np.pi
+
+
+def _toward_lookahead(obs):
+    """Full thrust, steering onto the look-ahead point (dense[4] = heading error / pi)."""
+    return np.array([1.0, np.clip(3.0 * np.pi * obs["dense"][4], -1, 1)], dtype=np.float32)
+
+
+def _away_from_lookahead(obs):
+    """Full thrust, steering to point away from the look-ahead point (the vessel cannot reverse)."""
+    away = _wrap(np.pi * obs["dense"][4] + np.pi)
+    return np.array([1.0, np.clip(3.0 * away, -1, 1)], dtype=np.float32)
+
+
+def _still(obs):
+    return np.array([-1.0, 0.0], dtype=np.float32)  # no thrust
+
+
+def _circle(obs):
+    return np.array([1.0, 1.0], dtype=np.float32)  # full thrust, full turn
+
+
+def _episode(env_id, preset, policy, seed):
+    import gymnasium as gym
+
+    import auv_ray.envs  # noqa: F401  (registers the ids)
+
+    env = gym.make(env_id, config={"observation": {"image": False}, "reward": {"preset": preset}})
+    obs, info = env.reset(seed=seed)
+    total = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += reward
+        if terminated or truncated:
+            env.close()
+            return total, info
+
+
+_RETURNS: dict[str, dict[str, float]] = {}
+
+
+def _class_returns(preset: str) -> dict[str, float]:
+    """Episode returns of the thesis Table 3.3 classes, driven by scripted policies."""
+    if preset not in _RETURNS:
+        pf = "auv_ray/PathFollowing-v0"
+        returns = {}
+        returns["backwards"], _ = _episode(pf, preset, _away_from_lookahead, SUCCESS_SEED)
+        returns["circle"], _ = _episode(pf, preset, _circle, SUCCESS_SEED)
+        returns["still"], _ = _episode(pf, preset, _still, SUCCESS_SEED)
+        returns["success"], info = _episode(pf, preset, _toward_lookahead, SUCCESS_SEED)
+        assert info["reached_goal"] and not info["collision"]
+        for seed in PROGRESS_SEEDS:  # the LOS follower ignores obstacles: find it colliding late
+            ret, info = _episode("auv_ray/MovingObstacles-v0", preset, _toward_lookahead, seed)
+            if info["collision"] and info["progress"] >= 0.5:
+                returns["progress"] = ret
+                break
+        else:
+            pytest.fail(f"no MovingObstacles seed in {PROGRESS_SEEDS} collides after 50 % progress")
+        _RETURNS[preset] = returns
+    return _RETURNS[preset]
+
+
+_THESIS_PROGRESS_REASON = (
+    "thesis preset: a collision costs the full -500 (no reward_scale, no lambda weighting), more "
+    "than the ~0.42 per step earned while progressing; the LOS follower colliding at 75 % "
+    "progress after 647 steps returns about -314 (gym-auv-fe7dbb9: about +207)"
+)
+
+_ORDERINGS = {
+    "backwards < circle": lambda r: r["backwards"] < r["circle"],
+    # "circle ~ still": circling is closer to standing still than going backwards is
+    "circle ~ still": lambda r: abs(r["circle"] - r["still"]) < abs(r["backwards"] - r["still"]),
+    "circle < 0 and still < 0": lambda r: r["circle"] < 0 and r["still"] < 0,
+    "0 < progress": lambda r: 0 < r["progress"],
+    "progress < success": lambda r: r["progress"] < r["success"],
+}
+
+
+@pytest.mark.parametrize(
+    ("preset", "ordering"),
+    [
+        pytest.param(
+            preset,
+            ordering,
+            marks=(
+                [pytest.mark.xfail(strict=True, reason=_THESIS_PROGRESS_REASON)]
+                if (preset, ordering) == ("thesis", "0 < progress")
+                else []
+            ),
+        )
+        for preset in ("gym-auv-fe7dbb9", "thesis")
+        for ordering in _ORDERINGS
+    ],
+)
+def test_eq_3_16_ordering_on_scripted_trajectories(preset, ordering):
+    """R(backwards) < R(circle) ~ R(still) < 0 < R(progress) < R(success) (thesis eq. 3.16)."""
+    returns = _class_returns(preset)
+    assert _ORDERINGS[ordering](returns), {k: round(v, 1) for k, v in returns.items()}
