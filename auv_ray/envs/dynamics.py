@@ -56,7 +56,8 @@ _ALLOCATION_GAIN = 1.0 / (
 
 def wrap_angle(angle_rad: float) -> float:
     """Wrap an angle to [-pi, pi)."""
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+    wrapped = (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return wrapped - 2.0 * math.pi if wrapped >= math.pi else wrapped  # float rounding at -pi
 
 
 def action_to_command(action: np.ndarray) -> tuple[float, float]:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auv_ray.envs.dynamics import wrap_angle
 from auv_ray.envs.path import Path
 
 SURGE_SCALE_MPS = 2.0
@@ -58,10 +59,6 @@ class Navigation:
     goal_distance_m: float  # distance to the path end [m]
 
 
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def navigate(
     path: Path, position_m: np.ndarray, heading_rad: float, lookahead_m: float
 ) -> Navigation:
@@ -83,8 +80,8 @@ def navigate(
         s_bar_m=s_bar,
         progress=min(1.0, max(0.0, s_bar / path.length_m)),
         cross_track_error_m=path.cross_track_error(position_m, s_bar),
-        heading_error_rad=_wrap(bearing - heading_rad),
-        lookahead_heading_error_rad=_wrap(chi_lookahead - heading_rad),
+        heading_error_rad=wrap_angle(bearing - heading_rad),
+        lookahead_heading_error_rad=wrap_angle(chi_lookahead - heading_rad),
         lookahead_unit_ned=unit,
         goal_distance_m=math.hypot(end[0] - position_m[0], end[1] - position_m[1]),
     )

@@ -17,6 +17,8 @@ import math
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from auv_ray.envs.dynamics import wrap_angle
+
 FINE_STEP_M = 0.05  # chord-parameter step of the fine sampling used to measure arclength [m]
 
 
@@ -102,8 +104,7 @@ class Path:
 
     def direction(self, s_m: float) -> float:
         """Path direction chi_p(s) = atan2(y'(s), x'(s)), wrapped to [-pi, pi)."""
-        angle = float(np.interp(s_m, self.arclengths_m, self.directions_rad))
-        return (angle + math.pi) % (2.0 * math.pi) - math.pi
+        return wrap_angle(float(np.interp(s_m, self.arclengths_m, self.directions_rad)))
 
     def project(self, position_m: np.ndarray) -> float:
         """Arclength s_bar [m] of the nearest point on the path (eq. 3.2), exact over the polyline.

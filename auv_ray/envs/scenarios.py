@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_ray.envs.dynamics import WIDTH_M
+from auv_ray.envs.dynamics import WIDTH_M, wrap_angle
 from auv_ray.envs.obstacles import CircleObstacles, MovingVessels, random_circles, random_vessels
 from auv_ray.envs.path import Path, random_waypoints_through_origin
 
@@ -50,7 +50,7 @@ def _random_start(rng: np.random.Generator, path: Path, params: Mapping[str, Any
     offset = params["start_offset_m"]
     position = path.start_m + rng.uniform(-offset, offset, size=2)
     heading = path.direction(0.0) + rng.uniform(-math.pi, math.pi)
-    return _state_at(position, (heading + math.pi) % (2.0 * math.pi) - math.pi)
+    return _state_at(position, wrap_angle(heading))
 
 
 def moving_obstacles(rng: np.random.Generator, params: Mapping[str, Any]) -> Scenario:

@@ -88,6 +88,13 @@ def test_positive_yaw_command_turns_clockwise_seen_from_above():
     assert final[2] > 0.0 and final[5] > 0.0
 
 
+def test_wrap_angle_is_half_open():
+    assert dynamics.wrap_angle(math.pi) == -math.pi
+    assert dynamics.wrap_angle(-math.pi) == -math.pi
+    assert dynamics.wrap_angle(-1e-17) < math.pi
+    assert dynamics.wrap_angle(7.0) == pytest.approx(7.0 - 2.0 * math.pi)
+
+
 def test_heading_stays_wrapped_while_circling():
     psi = _rollout(FULL_AHEAD_STARBOARD, 300)[:, 2]
     assert np.all(psi >= -math.pi) and np.all(psi < math.pi)

@@ -141,11 +141,14 @@ def test_pickled_env_continues_identically():
 
 
 def _make_in_subprocess(queue):
+    import sys
+
     import gymnasium as gym
 
     env = gym.make("auv_ray:auv_ray/MovingObstacles-v0")
     obs, _ = env.reset(seed=0)
-    queue.put({key: value.shape for key, value in obs.items()})
+    heavy = sorted(name for name in ("ray", "torch") if name in sys.modules)
+    queue.put(({key: value.shape for key, value in obs.items()}, heavy))
 
 
 def test_make_with_module_prefix_in_a_spawned_process():
@@ -153,10 +156,11 @@ def test_make_with_module_prefix_in_a_spawned_process():
     queue = context.Queue()
     process = context.Process(target=_make_in_subprocess, args=(queue,))
     process.start()
-    shapes = queue.get(timeout=120)
+    shapes, heavy_modules = queue.get(timeout=120)
     process.join(timeout=60)
     assert process.exitcode == 0
     assert shapes == {"dense": (7,), "image": (64, 64, 3)}
+    assert heavy_modules == []  # the env package imports neither ray nor torch
 
 
 def test_info_and_reward_terms():
