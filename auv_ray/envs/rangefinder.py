@@ -75,28 +75,41 @@ class Rangefinder:
     def measure(self, scene: Scene) -> RangefinderReading:
         """Cast every ray against the scene's circles and vessel hulls."""
         position_m = np.asarray(scene.position_m, dtype=float)
-        dirs_R_2 = self.ray_directions_ned(float(scene.heading_rad))
-        n_circles = len(scene.circle_radii_m)
+        heading_rad = float(scene.heading_rad)
+        dirs_R_2 = self.ray_directions_ned(heading_rad)
+        centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
+        radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
+        n_circles = radii.shape[0]
+        candidates = []  # (ray index [P], distance [P], obstacle index [P]) per obstacle kind
 
-        best_m = np.full(self.n_rays, self.range_m)
-        best_index = np.full(self.n_rays, -1, dtype=np.int64)
-
-        circle_ids = _circles_in_range(
-            scene.circle_centers_m, scene.circle_radii_m, position_m, self.range_m
-        )
+        circle_ids = _circles_in_range(centers, radii, position_m, self.range_m)
         if circle_ids.size:
-            t_R_C = _ray_circle_distances(
-                dirs_R_2,
-                scene.circle_centers_m[circle_ids] - position_m,
-                scene.circle_radii_m[circle_ids],
-            )
-            _take_closer(best_m, best_index, t_R_C, circle_ids)
+            rel_C_2, radii_C = centers[circle_ids] - position_m, radii[circle_ids]
+            ray_P, obs_P = self._candidate_pairs(rel_C_2, radii_C, heading_rad)
+            t_P = _ray_circle_distances(dirs_R_2[ray_P], rel_C_2[obs_P], radii_C[obs_P])
+            candidates.append((ray_P, t_P, circle_ids[obs_P]))
 
         hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
         vessel_ids = _polygons_in_range(hulls, position_m, self.range_m)
         if vessel_ids.size:
-            t_R_V = _ray_polygon_distances(dirs_R_2, hulls[vessel_ids] - position_m)
-            _take_closer(best_m, best_index, t_R_V, vessel_ids + n_circles)
+            rel_V_K_2 = hulls[vessel_ids] - position_m
+            center_V_2, radius_V = _enclosing_circles(rel_V_K_2)
+            ray_P, obs_P = self._candidate_pairs(center_V_2, radius_V, heading_rad)
+            t_P = _ray_polygon_distances(
+                dirs_R_2[ray_P],
+                rel_V_K_2[obs_P],
+                np.roll(rel_V_K_2, -1, axis=1)[obs_P],
+                _origin_inside(rel_V_K_2)[obs_P],
+            )
+            candidates.append((ray_P, t_P, vessel_ids[obs_P] + n_circles))
+
+        best_m = np.full(self.n_rays, self.range_m)
+        best_index = np.full(self.n_rays, -1, dtype=np.int64)
+        if candidates:
+            ray_P, t_P, obstacle_P = (
+                np.concatenate(parts) for parts in zip(*candidates, strict=True)
+            )
+            _take_closest(best_m, best_index, ray_P, t_P, obstacle_P)
 
         radial_mps = np.zeros(self.n_rays)
         lateral_mps = np.zeros(self.n_rays)
@@ -115,101 +128,121 @@ class Rangefinder:
             hit_index=best_index,
         )
 
+    def _candidate_pairs(self, rel_O_2, radius_O, heading_rad) -> tuple[np.ndarray, np.ndarray]:
+        """(ray index [P], obstacle index [P]) of the rays that can meet each enclosing circle.
 
-def _take_closer(best_m, best_index, t_R_O, obstacle_ids) -> None:
-    """Update the per-ray minimum in place with candidate distances ``t_R_O`` (inf = miss)."""
-    j_R = np.argmin(t_R_O, axis=1)
-    t_R = t_R_O[np.arange(t_R_O.shape[0]), j_R]
-    closer = t_R < best_m
-    best_m[closer] = t_R[closer]
-    best_index[closer] = obstacle_ids[j_R[closer]]
+        A ray can only meet a circle of radius R seen at distance d and body bearing beta if its
+        angle is within arcsin(R / d) of beta (thesis §4.1.2); one ray of margin is added on each
+        side. A sensor inside (or touching) the circle gets every ray.
+        """
+        n_rays = self.n_rays
+        dtheta = 2.0 * np.pi / n_rays
+        dist_O = np.sqrt(rel_O_2[:, 0] ** 2 + rel_O_2[:, 1] ** 2)
+        bearing_O = np.arctan2(rel_O_2[:, 1], rel_O_2[:, 0]) - heading_rad
+        inside_O = dist_O <= radius_O + CONTACT_TOLERANCE_M
+        with np.errstate(invalid="ignore", divide="ignore"):
+            half_width_O = np.where(inside_O, np.pi, np.arcsin(np.minimum(radius_O / dist_O, 1.0)))
+        # ray i sits at -pi + (i + 1) dtheta, i.e. i = (angle + pi) / dtheta - 1
+        lo_O = np.floor((bearing_O - half_width_O + np.pi) / dtheta).astype(np.int64) - 2
+        hi_O = np.ceil((bearing_O + half_width_O + np.pi) / dtheta).astype(np.int64)
+        count_O = np.minimum(hi_O - lo_O + 1, n_rays)
+        lo_O = np.where(count_O >= n_rays, 0, lo_O)
+        obs_P = np.repeat(np.arange(rel_O_2.shape[0]), count_O)
+        first_P = np.repeat(np.cumsum(count_O) - count_O, count_O)
+        ray_P = (np.repeat(lo_O, count_O) + np.arange(obs_P.shape[0]) - first_P) % n_rays
+        return ray_P, obs_P
 
 
-def _circles_in_range(centers_m, radii_m, position_m, range_m) -> np.ndarray:
+def _take_closest(best_m, best_index, ray_P, t_P, obstacle_P) -> None:
+    """Per ray, keep the nearest candidate hit (the first listed on ties) in place."""
+    order = np.lexsort((t_P, ray_P))
+    ray_sorted = ray_P[order]
+    first = np.ones(order.shape[0], dtype=bool)
+    first[1:] = ray_sorted[1:] != ray_sorted[:-1]
+    pick = order[first]
+    closer = t_P[pick] < best_m[ray_P[pick]]
+    pick = pick[closer]
+    best_m[ray_P[pick]] = t_P[pick]
+    best_index[ray_P[pick]] = obstacle_P[pick]
+
+
+def _circles_in_range(centers_C_2, radii_C, position_m, range_m) -> np.ndarray:
     """Indices of circles whose boundary may lie within ``range_m`` of the sensor."""
-    if len(radii_m) == 0:
+    if radii_C.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
-    rel = np.asarray(centers_m, dtype=float) - position_m
+    rel = centers_C_2 - position_m
     dist = np.sqrt(rel[:, 0] ** 2 + rel[:, 1] ** 2)
-    return np.flatnonzero(dist - np.asarray(radii_m, dtype=float) <= range_m)
+    return np.flatnonzero(dist - radii_C <= range_m)
+
+
+def _enclosing_circles(hulls_M_K_2) -> tuple[np.ndarray, np.ndarray]:
+    """(centre [M, 2], radius [M]): vertex mean and the largest vertex distance from it."""
+    centers = hulls_M_K_2.mean(axis=1)
+    radii = np.sqrt(((hulls_M_K_2 - centers[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
+    return centers, radii
 
 
 def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
-    """Indices of hulls whose enclosing circle (vertex mean, max vertex distance) reaches the sensor's range."""
+    """Indices of hulls whose enclosing circle reaches within ``range_m`` of ``position_m``."""
     if hulls_M_K_2.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
-    centers = hulls_M_K_2.mean(axis=1)
-    radii = np.sqrt(((hulls_M_K_2 - centers[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
+    centers, radii = _enclosing_circles(hulls_M_K_2)
     dist = np.sqrt(((centers - position_m) ** 2).sum(axis=1))
     return np.flatnonzero(dist - radii <= range_m)
 
 
-def _ray_circle_distances(dirs_R_2, rel_C_2, radii_C) -> np.ndarray:
-    """[R, C] distance along each ray to each circle boundary (sensor at the origin), inf if missed.
+def _ray_circle_distances(dirs_P_2, rel_P_2, radii_P) -> np.ndarray:
+    """[P] distance along ray p to circle p's boundary (sensor at the origin), inf if missed.
 
-    A sensor inside or on a circle (within ``CONTACT_TOLERANCE_M``) reads 0 on every ray for it. The near root is computed
-    in the cancellation-free form ``(|c|^2 - r^2) / (t_ca + sqrt(r^2 - p^2))``.
+    A sensor inside or on the circle (within ``CONTACT_TOLERANCE_M``) reads 0. The near root is
+    computed in the cancellation-free form ``(|c|^2 - r^2) / (t_ca + sqrt(r^2 - p^2))``.
     """
-    rx, ry = rel_C_2[:, 0], rel_C_2[:, 1]
-    dist_C = np.sqrt(rx * rx + ry * ry)
-    dx, dy = dirs_R_2[:, 0:1], dirs_R_2[:, 1:2]
-    t_ca = dx * rx + dy * ry  # [R, C] along-ray distance to the closest approach
-    perp = dx * ry - dy * rx  # [R, C] signed miss distance of the ray's line
-    disc = (radii_C - np.abs(perp)) * (radii_C + np.abs(perp))
-    power_C = (dist_C - radii_C) * (dist_C + radii_C)  # |c|^2 - r^2 > 0 outside
+    rx, ry = rel_P_2[:, 0], rel_P_2[:, 1]
+    dx, dy = dirs_P_2[:, 0], dirs_P_2[:, 1]
+    dist = np.sqrt(rx * rx + ry * ry)
+    t_ca = dx * rx + dy * ry  # along-ray distance to the closest approach
+    perp = np.abs(dx * ry - dy * rx)  # miss distance of the ray's line
+    disc = (radii_P - perp) * (radii_P + perp)
+    power = (dist - radii_P) * (dist + radii_P)  # |c|^2 - r^2 > 0 outside
     hit = (disc >= 0.0) & (t_ca > 0.0)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        t = power_C / (t_ca + np.sqrt(np.maximum(disc, 0.0)))
+        t = power / (t_ca + np.sqrt(np.maximum(disc, 0.0)))
     t = np.where(hit, t, np.inf)
-    inside_C = dist_C <= radii_C + CONTACT_TOLERANCE_M
-    if inside_C.any():
-        t[:, inside_C] = 0.0
+    t[dist <= radii_P + CONTACT_TOLERANCE_M] = 0.0
     return t
 
 
-def _ray_polygon_distances(dirs_R_2, hulls_V_K_2) -> np.ndarray:
-    """[R, V] distance along each ray to each polygon's boundary (sensor at the origin), inf if missed.
+def _ray_polygon_distances(dirs_P_2, a_P_K_2, b_P_K_2, inside_P) -> np.ndarray:
+    """[P] distance along ray p to the boundary of polygon p (edges a -> b), inf if missed.
 
     Every edge is intersected exactly (vertices inclusive, so grazing a corner is a hit); an edge
-    collinear with a ray reports its nearest point in front of the sensor. A sensor inside or on a
-    polygon reads 0 on every ray for that polygon.
+    collinear with a ray reports its nearest point in front of the sensor. A sensor inside or on
+    the polygon (``inside_P``) reads 0.
     """
-    n_v, n_k = hulls_V_K_2.shape[:2]
-    a_S_2 = hulls_V_K_2.reshape(-1, 2)
-    b_S_2 = np.roll(hulls_V_K_2, -1, axis=1).reshape(-1, 2)
-    ex, ey = b_S_2[:, 0] - a_S_2[:, 0], b_S_2[:, 1] - a_S_2[:, 1]
-    ax, ay = a_S_2[:, 0], a_S_2[:, 1]
-    dx, dy = dirs_R_2[:, 0:1], dirs_R_2[:, 1:2]
+    ax, ay = a_P_K_2[..., 0], a_P_K_2[..., 1]
+    bx, by = b_P_K_2[..., 0], b_P_K_2[..., 1]
+    ex, ey = bx - ax, by - ay
+    dx, dy = dirs_P_2[:, 0:1], dirs_P_2[:, 1:2]
 
-    denom = dx * ey - dy * ex  # [R, S] cross(d, e)
-    num_t = ax * ey - ay * ex  # [S] cross(a, e)
-    num_u = ax * dy - ay * dx  # [R, S] cross(a, d)
-    edge_len_S = np.sqrt(ex * ex + ey * ey)
-    parallel = np.abs(denom) <= 1e-12 * edge_len_S
+    denom = dx * ey - dy * ex  # cross(d, e)
+    num_t = ax * ey - ay * ex  # cross(a, e)
+    num_u = ax * dy - ay * dx  # cross(a, d)
+    edge_len = np.sqrt(ex * ex + ey * ey)
+    parallel = np.abs(denom) <= 1e-12 * edge_len
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         t = num_t / denom
         u = num_u / denom
     hit = (~parallel) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
     t = np.where(hit, t, np.inf)
-
     if parallel.any():
-        t = np.where(parallel, _collinear_distance(dx, dy, a_S_2, b_S_2, num_u, edge_len_S), t)
-
-    t_R_V = t.reshape(-1, n_v, n_k).min(axis=2)
-    inside_V = _origin_inside(hulls_V_K_2)
-    if inside_V.any():
-        t_R_V[:, inside_V] = 0.0
-    return t_R_V
-
-
-def _collinear_distance(dx, dy, a_S_2, b_S_2, num_u, edge_len_S) -> np.ndarray:
-    """[R, S] nearest in-front distance to an edge lying on the ray's line, inf otherwise."""
-    on_line = np.abs(num_u) <= 1e-9 * np.maximum(edge_len_S, 1.0)
-    ta = dx * a_S_2[:, 0] + dy * a_S_2[:, 1]
-    tb = dx * b_S_2[:, 0] + dy * b_S_2[:, 1]
-    lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
-    t = np.where(lo >= 0.0, lo, np.where(hi >= 0.0, 0.0, np.inf))
-    return np.where(on_line, t, np.inf)
+        on_line = parallel & (np.abs(num_u) <= 1e-9 * np.maximum(edge_len, 1.0))
+        ta, tb = dx * ax + dy * ay, dx * bx + dy * by
+        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+        t_line = np.where(lo >= 0.0, lo, np.where(hi >= 0.0, 0.0, np.inf))
+        t = np.where(on_line, t_line, t)
+    t_P = t.min(axis=1)
+    t_P[inside_P] = 0.0
+    return t_P
 
 
 def _origin_inside(hulls_V_K_2) -> np.ndarray:
