@@ -7,8 +7,8 @@ polyline), the own trail of the last ``trail_s`` seconds (one trail point per 1-
 obstacles (filled circles), vessel obstacles (filled hull polygons) and the own vessel.
 
 Speed: one pygame ``Surface`` is reused for every frame, and only geometry that can fall inside
-the view is transformed (the path polyline is cut to the segments that touch the view's bounding
-box first); gym-auv built a new renderer and transformed the whole 10-point-per-metre path every
+the view is transformed (the path polyline, thinned to half a pixel between points once per
+episode, is cut to the segments that touch the view's bounding box first); gym-auv built a new renderer and transformed the whole 10-point-per-metre path every
 step.
 """
 
@@ -35,19 +35,44 @@ IMAGE_COLOURS = (
 )
 
 
-def polyline_runs_in_box(points_P_2: np.ndarray, center_m, half_width_m: float) -> list[np.ndarray]:
+def thin_polyline(points_P_2: np.ndarray, spacing_m: float) -> np.ndarray:
+    """The polyline's points at least ``spacing_m`` of arclength apart (ends kept).
+
+    The ego image draws the path at 5 m per pixel; a path sampled every metre or closer is
+    thinned to half a pixel between points, which leaves the drawn line unchanged to within
+    a pixel of rasterisation and transforms far fewer points.
+    """
+    points = np.asarray(points_P_2, dtype=float).reshape(-1, 2)
+    if points.shape[0] <= 2:
+        return points
+    arclength = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    bucket = np.floor(arclength / spacing_m)
+    keep = np.concatenate(([True], bucket[1:] != bucket[:-1]))
+    keep[-1] = True
+    return points[keep]
+
+
+def segment_boxes(points_P_2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lower [P-1, 2], upper [P-1, 2]) corners of each polyline segment's bounding box."""
+    points = np.asarray(points_P_2, dtype=float)
+    return np.minimum(points[:-1], points[1:]), np.maximum(points[:-1], points[1:])
+
+
+def polyline_runs_in_box(
+    points_P_2: np.ndarray, center_m, half_width_m: float, boxes=None
+) -> list[np.ndarray]:
     """Pieces of a polyline whose segments touch the axis-aligned box around ``center_m``.
 
     Returns a list of [n, 2] point runs (n >= 2), each a contiguous piece of the original
-    polyline; segments whose bounding box misses the box are dropped.
+    polyline; segments whose bounding box misses the box are dropped. ``boxes`` may pass the
+    precomputed ``segment_boxes(points_P_2)``.
     """
     points = np.asarray(points_P_2, dtype=float)
     if points.shape[0] < 2:
         return []
-    rel = points - np.asarray(center_m, dtype=float)
-    lo = np.minimum(rel[:-1], rel[1:])
-    hi = np.maximum(rel[:-1], rel[1:])
-    keep_S = ((lo <= half_width_m) & (hi >= -half_width_m)).all(axis=1)
+    lo, hi = segment_boxes(points) if boxes is None else boxes
+    center = np.asarray(center_m, dtype=float)
+    keep_S = ((lo <= center + half_width_m) & (hi >= center - half_width_m)).all(axis=1)
     if not keep_S.any():
         return []
     if keep_S.all():
@@ -75,6 +100,9 @@ class EgoImageRenderer:
         self._half_box_m = 0.5 * self.view_m * np.sqrt(2.0) + 1.0 / self.px_per_m
         self._pygame = import_pygame()
         self._surface = self._pygame.Surface((self.size_px, self.size_px))
+        self._path_ref: np.ndarray | None = None  # the scene path the cache below was made from
+        self._path_m = np.zeros((0, 2))
+        self._path_boxes: tuple[np.ndarray, np.ndarray] | None = None
 
     def to_pixels(self, points_N_2: np.ndarray, position_m, heading_rad: float) -> np.ndarray:
         """[N, 2] (column, row) pixel coordinates of NED points: bow up, starboard right."""
@@ -89,48 +117,57 @@ class EgoImageRenderer:
 
     def render(self, scene: Scene) -> np.ndarray:
         """[size, size, 3] uint8 image, row 0 at the top (ahead of the bow)."""
-        pygame = self._pygame
-        surface = self._surface
         position = np.asarray(scene.position_m, dtype=float)
-        heading = float(scene.heading_rad)
-        surface.fill(WATER_RGB)
+        half_box = self._half_box_m
+        # gather every point to draw, transform them in one go, then draw piece by piece
+        pieces: list[tuple[str, tuple, np.ndarray, float]] = []
 
-        for run in polyline_runs_in_box(scene.path_points_m, position, self._half_box_m):
-            pygame.draw.lines(surface, PATH_RGB, False, self._int_pixels(run, position, heading))
+        if scene.path_points_m is not self._path_ref:  # fixed for an episode: cache it
+            self._path_ref = scene.path_points_m
+            self._path_m = thin_polyline(scene.path_points_m, 0.5 / self.px_per_m)
+            self._path_boxes = segment_boxes(self._path_m) if len(self._path_m) >= 2 else None
+        if self._path_boxes is not None:
+            for run in polyline_runs_in_box(self._path_m, position, half_box, self._path_boxes):
+                pieces.append(("lines", PATH_RGB, run, 0.0))
 
-        trail = (
-            np.asarray(scene.trail_m, dtype=float).reshape(-1, 2)[-self.trail_s :]
-            if self.trail_s
-            else None
-        )
-        if trail is not None and trail.shape[0]:
-            trail = np.concatenate((trail, position[None]))
-            for run in polyline_runs_in_box(trail, position, self._half_box_m):
-                pygame.draw.lines(
-                    surface, TRAIL_RGB, False, self._int_pixels(run, position, heading)
-                )
+        if self.trail_s:
+            trail = np.asarray(scene.trail_m, dtype=float).reshape(-1, 2)[-self.trail_s :]
+            if trail.shape[0]:
+                trail = np.concatenate((trail, position[None]))
+                for run in polyline_runs_in_box(trail, position, half_box):
+                    pieces.append(("lines", TRAIL_RGB, run, 0.0))
 
         radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
         if radii.size:
             centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
-            rel = np.abs(centers - position)
-            visible = (rel <= self._half_box_m + radii[:, None]).all(axis=1)
-            if visible.any():
-                pixels = self._int_pixels(centers[visible], position, heading)
-                radii_px = np.maximum(1.0, radii[visible] * self.px_per_m)
-                for (col, row), radius_px in zip(pixels, radii_px.tolist(), strict=True):
-                    pygame.draw.circle(surface, STATIC_OBSTACLE_RGB, (col, row), radius_px)
+            visible = (np.abs(centers - position) <= half_box + radii[:, None]).all(axis=1)
+            for center, radius_m in zip(centers[visible], radii[visible].tolist(), strict=True):
+                radius_px = max(1.0, radius_m * self.px_per_m)
+                pieces.append(("circle", STATIC_OBSTACLE_RGB, center[None], radius_px))
 
         hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
         if hulls.shape[0]:
             lo, hi = hulls.min(axis=1) - position, hulls.max(axis=1) - position
-            visible = ((lo <= self._half_box_m) & (hi >= -self._half_box_m)).all(axis=1)
+            visible = ((lo <= half_box) & (hi >= -half_box)).all(axis=1)
             for hull_K_2 in hulls[visible]:
-                self._fill_polygon(VESSEL_OBSTACLE_RGB, hull_K_2, position, heading)
+                pieces.append(("polygon", VESSEL_OBSTACLE_RGB, hull_K_2, 0.0))
+        pieces.append(("polygon", OWN_VESSEL_RGB, np.asarray(scene.own_hull_m, dtype=float), 0.0))
 
-        self._fill_polygon(
-            OWN_VESSEL_RGB, np.asarray(scene.own_hull_m, dtype=float), position, heading
+        all_pixels = self._int_pixels(
+            np.concatenate([points for _, _, points, _ in pieces]), position, scene.heading_rad
         )
+        pygame, surface = self._pygame, self._surface
+        surface.fill(WATER_RGB)
+        start = 0
+        for kind, colour, points, radius_px in pieces:
+            pixels = all_pixels[start : start + points.shape[0]]
+            start += points.shape[0]
+            if kind == "lines":
+                pygame.draw.lines(surface, colour, False, pixels)
+            elif kind == "polygon":
+                pygame.draw.polygon(surface, colour, pixels)
+            else:
+                pygame.draw.circle(surface, colour, pixels[0], radius_px)
         return (
             np.frombuffer(pygame.image.tobytes(surface, "RGB"), dtype=np.uint8)
             .reshape(self.size_px, self.size_px, 3)
@@ -140,8 +177,3 @@ class EgoImageRenderer:
     def _int_pixels(self, points_N_2, position, heading) -> list:
         """Pixel coordinates floored to the containing pixel, as a list for pygame."""
         return np.floor(self.to_pixels(points_N_2, position, heading)).astype(np.int64).tolist()
-
-    def _fill_polygon(self, colour, polygon_K_2, position, heading) -> None:
-        """Filled polygon; one smaller than a pixel still marks the pixel it lies in."""
-        pixels = self._int_pixels(polygon_K_2, position, heading)
-        self._pygame.draw.polygon(self._surface, colour, pixels)
