@@ -214,11 +214,10 @@ class AUVEnv(gym.Env):
         """Advance 1 s: move obstacles, step the vessel, sense, reward, check the episode end."""
         if self._scenario is None:
             raise RuntimeError("AUVEnv.step() called before reset()")
-        command = dynamics.action_to_command(action)
+        next_state = dynamics.step_with_action(self._state, action)  # raises on a NaN action
         self._trail_m[self._step_count] = self._state[:2]
-        self._time_s += dynamics.STEP_S
-        tau = dynamics.generalized_force(*dynamics.allocate_thrust(*command))
-        self._state = dynamics.step_state(self._state, tau)
+        self._time_s += dynamics.STEP_S  # obstacles move first: they are placed at the new time
+        self._state = next_state
         self._step_count += 1
 
         collision = self._sense()

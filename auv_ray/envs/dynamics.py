@@ -141,6 +141,8 @@ def step_state(
     mxg = MASS_KG * X_G_M
     du, dv, dr, drq = SURGE_DAMPING, SWAY_DAMPING, YAW_DAMPING, YAW_DAMPING_QUADRATIC
     cos, sin = math.cos, math.sin
+    # The four stages spell out _derivative inline: this loop is the hot path of every env step,
+    # and the LSODA reference in the tests integrates _derivative itself.
     for _ in range(substeps):
         # Stage 1 at (psi, u, v, r); the kinetics do not depend on the position or heading.
         c, s = cos(psi), sin(psi)
