@@ -271,3 +271,17 @@ def test_rgb_array_render_returns_a_frame():
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3
     env.close()
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_heading_error_controller_on_the_dense_observation_reaches_the_goal(seed):
+    """With R(+psi) kinematics the observed heading error steers the vessel (it did not in gym-auv)."""
+    env = AUVEnv("path_following", config={"observation": {"image": False}})
+    obs, _ = env.reset(seed=seed)
+    n_steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        turn = np.clip(3.0 * np.pi * obs["dense"][4], -1.0, 1.0)
+        obs, _, terminated, truncated, info = env.step(np.array([1.0, turn], dtype=np.float32))
+        n_steps += 1
+    assert info["reached_goal"] and not info["collision"] and not truncated
+    assert 600 < n_steps < 900  # gym-auv's course controller: 682-794 steps
