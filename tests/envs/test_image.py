@@ -16,6 +16,7 @@ from auv_ray.envs.image import (
     WATER_RGB,
     EgoImageRenderer,
     polyline_runs_in_box,
+    thin_polyline,
 )
 
 
@@ -158,3 +159,14 @@ def test_bad_construction_is_rejected():
         EgoImageRenderer(view_m=-1.0)
     with pytest.raises(ValueError, match="trail_s"):
         EgoImageRenderer(trail_s=-3)
+
+
+def test_thin_polyline_keeps_ends_and_spacing():
+    s = np.linspace(0.0, 100.0, 1001)  # 0.1 m apart
+    path = np.stack((s, np.sin(s / 10.0)), axis=1)
+    thin = thin_polyline(path, 2.5)
+    assert np.array_equal(thin[0], path[0]) and np.array_equal(thin[-1], path[-1])
+    assert 40 <= len(thin) <= 50
+    steps = np.hypot(*np.diff(thin[:-1], axis=0).T)
+    assert steps.min() >= 2.5 - 0.2 and steps.max() <= 2.5 + 0.2
+    assert all(any(np.array_equal(p, q) for q in path) for p in thin[::7])  # original points

@@ -158,6 +158,18 @@ def test_grazing_a_hull_vertex_and_edge_along_a_ray():
     assert reading.distances_m[40] == pytest.approx(30.0, abs=TOL_M)
 
 
+def test_overlapping_obstacles_report_the_nearest_boundary():
+    rf = Rangefinder()
+    scene = make_scene(
+        circles=[(40.0, 0.0, 10.0), (45.0, 5.0, 12.0), (-30.0, 0.0, 8.0)],
+        hulls=[pentagon(10.0, (28.0, -2.0), 0.5), pentagon(8.0, (31.0, 0.0), 2.0)],
+        velocities=[(1.0, 0.0), (0.0, -1.0)],
+    )
+    reading = _assert_matches_oracle(rf, scene)
+    assert reading.distances_m[127] < 30.0  # the hulls poke out in front of the first circle
+    assert reading.hit_index[127] >= 3  # a vessel, listed after the three circles
+
+
 def test_head_on_vessel_reads_radial_speed_toward_the_sensor():
     rf = Rangefinder()
     hull = pentagon(10.0, (80.0, 0.0), np.pi)
