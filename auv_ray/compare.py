@@ -28,6 +28,7 @@ import numpy as np
 from auv_ray.interpret.tune_results import TrialCurves, load_sweep
 
 FINAL_METRICS = ("success_rate", "collision_rate", "episode_return")
+RATE_METRICS = ("success_rate", "collision_rate")
 CURVE_PANELS = (
     ("success_rate", "success rate"),
     ("collision_rate", "collision rate"),
@@ -133,8 +134,14 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
     for algorithm, trials in groups.items():
         entry = {"n_trials": len(trials), "seeds": [t.seed for t in trials]}
         for metric in FINAL_METRICS + ("env_steps", "time_total_s"):
-            mean, low, high = mean_ci95([t.final(metric) for t in trials])
-            entry[metric] = {"mean": mean, "ci95_low": low, "ci95_high": high}
+            values = [t.final(metric) for t in trials]
+            mean, low, high = mean_ci95(values)
+            if metric in RATE_METRICS:  # a rate's interval cannot leave [0, 1]
+                low, high = (min(max(b, 0.0), 1.0) if math.isfinite(b) else b for b in (low, high))
+            elif metric in ("env_steps", "time_total_s"):  # nor can a count or a duration go below 0
+                low = max(low, 0.0) if math.isfinite(low) else low
+            n = sum(math.isfinite(v) for v in values)
+            entry[metric] = {"mean": mean, "ci95_low": low, "ci95_high": high, "n": n}
         algorithms[algorithm] = entry
     trials = [
         {
@@ -151,19 +158,17 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
 
 
 def _pct(stat: dict) -> str:
-    if not math.isfinite(stat["mean"]):
-        return "–"
-    if math.isfinite(stat["ci95_low"]):
-        return f"{100 * stat['mean']:.1f} % [{100 * stat['ci95_low']:.1f}, {100 * stat['ci95_high']:.1f}]"
-    return f"{100 * stat['mean']:.1f} %"
+    return _num({k: v if k in ("n", "of") else 100 * v for k, v in stat.items()}, 1, " %")
 
 
-def _num(stat: dict, digits: int = 1) -> str:
+def _num(stat: dict, digits: int = 1, unit: str = "") -> str:
+    """``mean [low, high]``; ``(n=k)`` when only k seeds reported the metric."""
     if not math.isfinite(stat["mean"]):
         return "–"
+    text = f"{stat['mean']:.{digits}f}{unit}"
     if math.isfinite(stat["ci95_low"]):
-        return f"{stat['mean']:.{digits}f} [{stat['ci95_low']:.{digits}f}, {stat['ci95_high']:.{digits}f}]"
-    return f"{stat['mean']:.{digits}f}"
+        text += f" [{stat['ci95_low']:.{digits}f}, {stat['ci95_high']:.{digits}f}]"
+    return text + (f" (n={stat['n']})" if stat["n"] < stat.get("of", stat["n"]) else "")
 
 
 def markdown_report(summary: dict, results_dir: Path) -> str:
@@ -171,12 +176,14 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
         f"# Algorithm comparison: `{results_dir}`",
         "",
         "Final values are each trial's last reported training metrics (running means over the env "
-        "runners' latest episodes); brackets are 95 % Student-t intervals across seeds.",
+        "runners' latest episodes); brackets are 95 % Student-t intervals across seeds (rates clipped "
+        "to [0, 100] %); (n=k): only k seeds had finished an episode.",
         "",
         "| algorithm | seeds | success rate | collision rate | episode return | env steps | wall time [s] |",
         "|---|---|---|---|---|---|---|",
     ]
     for algorithm, entry in summary["algorithms"].items():
+        entry = {k: ({**v, "of": entry["n_trials"]} if isinstance(v, dict) else v) for k, v in entry.items()}
         lines.append(
             f"| {algorithm} | {entry['n_trials']} | {_pct(entry['success_rate'])} | "
             f"{_pct(entry['collision_rate'])} | {_num(entry['episode_return'])} | "

@@ -23,9 +23,9 @@ from PIL import Image, ImageDraw
 
 STRIP_COLUMNS = 9  # time steps shown in a strip
 STRIP_SCALE = 3  # nearest-neighbour upscaling of each 64x64 frame
-GIF_SCALE = 4
+GIF_SCALE = 3
 GIF_FRAME_MS = 250
-ERROR_GAIN = 4.0  # error images show min(1, gain * |truth - prediction|) (mean over channels)
+ERROR_GAIN = 2.0  # error images show min(1, gain * |truth - prediction|) (mean over channels)
 LABEL_HEIGHT_PX = 16
 ROW_LABEL_WIDTH_PX = 78
 BACKGROUND = (255, 255, 255)
@@ -135,7 +135,7 @@ def truth_vs_prediction_gif(
         phase = "context (observed)" if t < context else f"imagined +{t - context + 1}"
         ImageDraw.Draw(frame).text((4, 2), f"truth | prediction   t={t}  {phase}", fill=(0, 0, 0))
         frames.append(frame)
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=GIF_FRAME_MS, loop=0)
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=GIF_FRAME_MS, loop=0, optimize=True)
     return path
 
 

@@ -80,6 +80,8 @@ def test_table_and_plot_match_the_inputs(sweep, tmp_path_factory):
         assert entry["success_rate"]["ci95_high"] - entry["success_rate"]["mean"] == pytest.approx(half)
         assert entry["env_steps"]["mean"] == pytest.approx(rows[-1][1])
         assert entry["episode_return"]["mean"] == pytest.approx(np.mean([r[3] for r in rows]))
+        for rate in ("success_rate", "collision_rate"):
+            assert 0.0 <= entry[rate]["ci95_low"] <= entry[rate]["mean"] <= entry[rate]["ci95_high"] <= 1.0
     markdown = (out / "comparison.md").read_text()
     assert "published: Brudeli 2023 DreamerV2" in markdown and "84–100 %" in markdown
     assert markdown.count("| PPO |") == 1 + 3  # the summary row and one row per trial
