@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 from types import ModuleType
 
+import numpy as np
+
 
 def import_pygame() -> ModuleType:
     """Import pygame on first use, without its banner, or fail with an install hint."""
@@ -16,3 +18,10 @@ def import_pygame() -> ModuleType:
             "pygame is needed for image observations and rendering: pip install pygame"
         ) from err
     return pygame
+
+
+def surface_to_array(pygame: ModuleType, surface) -> np.ndarray:
+    """[height, width, 3] uint8 copy of a surface, row 0 at the top."""
+    width, height = surface.get_size()
+    pixels = np.frombuffer(pygame.image.tobytes(surface, "RGB"), dtype=np.uint8)
+    return pixels.reshape(height, width, 3).copy()

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_ray.envs._pygame import import_pygame
+from auv_ray.envs._pygame import import_pygame, surface_to_array
 from auv_ray.envs.scene import Scene
 
 WATER_RGB = (160, 205, 255)  # LIGHT_BLUE
@@ -168,11 +168,7 @@ class EgoImageRenderer:
                 pygame.draw.polygon(surface, colour, pixels)
             else:
                 pygame.draw.circle(surface, colour, pixels[0], radius_px)
-        return (
-            np.frombuffer(pygame.image.tobytes(surface, "RGB"), dtype=np.uint8)
-            .reshape(self.size_px, self.size_px, 3)
-            .copy()
-        )
+        return surface_to_array(pygame, surface)
 
     def _int_pixels(self, points_N_2, position, heading) -> list:
         """Pixel coordinates floored to the containing pixel, as a list for pygame."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_ray.envs._pygame import import_pygame
+from auv_ray.envs._pygame import import_pygame, surface_to_array
 from auv_ray.envs.image import (
     OWN_VESSEL_RGB,
     PATH_RGB,
@@ -98,11 +98,7 @@ class SceneRenderer:
         if self.render_mode == "human":
             self._show()
             return None
-        return (
-            np.frombuffer(pygame.image.tobytes(surface, "RGB"), dtype=np.uint8)
-            .reshape(self.height_px, self.width_px, 3)
-            .copy()
-        )
+        return surface_to_array(pygame, surface)
 
     def close(self) -> None:
         """Close the window (human mode); the renderer can draw again afterwards."""
