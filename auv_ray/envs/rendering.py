@@ -172,8 +172,14 @@ class SceneRenderer:
     def _show(self) -> None:
         pygame = self._pygame
         if self._window is None:
-            pygame.display.init()
-            self._window = pygame.display.set_mode((self.width_px, self.height_px))
+            try:
+                pygame.display.init()
+                self._window = pygame.display.set_mode((self.width_px, self.height_px))
+            except pygame.error as err:
+                raise RuntimeError(
+                    f"render_mode='human' could not open a window ({err}); use "
+                    "render_mode='rgb_array', or SDL_VIDEODRIVER=dummy for a headless window"
+                ) from err
             pygame.display.set_caption("auv_ray")
         pygame.event.pump()
         self._window.blit(self._surface, (0, 0))
