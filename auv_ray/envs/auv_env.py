@@ -14,7 +14,8 @@ import numpy as np
 from gymnasium import spaces
 
 from auv_ray.envs import dynamics
-from auv_ray.envs.config import resolve_config, reward_params
+from auv_ray.envs.config import resolve_config
+from auv_ray.envs.config import reward_params as resolve_reward_params
 from auv_ray.envs.image import EgoImageRenderer
 from auv_ray.envs.lidar import lidar_features, sector_features
 from auv_ray.envs.navigation import N_DENSE, Navigation, dense_features, navigate
@@ -143,7 +144,7 @@ class AUVEnv(gym.Env):
         self.config = resolve_config(config)
         self.render_mode = render_mode
         self.metadata = {**type(self).metadata, "render_fps": self.config["render"]["fps"]}
-        self._reward_params = reward_params(self.config)
+        self._reward_params = resolve_reward_params(self.config)
         finder = self.config["rangefinder"]
         self._rangefinder = Rangefinder(finder["n_rays"], finder["range_m"])
         observation = self.config["observation"]
@@ -276,6 +277,37 @@ class AUVEnv(gym.Env):
         if self._scene_renderer is not None:
             self._scene_renderer.close()
             self._scene_renderer = None
+
+    # ------------------------------------------------------------------ read-only views
+
+    @property
+    def scenario(self) -> Scenario | None:
+        """The current episode's path, initial state and obstacles (None before reset)."""
+        return self._scenario
+
+    @property
+    def scene(self) -> Scene | None:
+        """The snapshot the senses saw at the last reset or step (None before reset)."""
+        return self._scene
+
+    @property
+    def navigation(self) -> Navigation | None:
+        """Path-following quantities of the last reset or step (None before reset)."""
+        return self._navigation
+
+    @property
+    def rangefinder(self) -> Rangefinder:
+        return self._rangefinder
+
+    @property
+    def rangefinder_reading(self) -> RangefinderReading | None:
+        """The rangefinder sweep of the last reset or step (None before reset)."""
+        return self._reading
+
+    @property
+    def reward_params(self) -> dict[str, float]:
+        """The reward parameters in use (the preset with the config's overrides), a copy."""
+        return dict(self._reward_params)
 
     # ------------------------------------------------------------------ pickling
 

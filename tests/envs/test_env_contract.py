@@ -101,9 +101,9 @@ def test_same_seed_gives_identical_rollouts():
 def test_different_seeds_give_different_scenarios():
     env = AUVEnv()
     env.reset(seed=1)
-    first = env.unwrapped._scenario
+    first = env.scenario
     env.reset(seed=2)
-    second = env.unwrapped._scenario
+    second = env.scenario
     assert not np.array_equal(first.path.points_m[-1], second.path.points_m[-1])
     assert not np.array_equal(first.circles.centers_m, second.circles.centers_m)
 
@@ -111,9 +111,9 @@ def test_different_seeds_give_different_scenarios():
 def test_reset_without_seed_continues_the_generator():
     env = AUVEnv()
     env.reset(seed=3)
-    first = env._scenario.circles.centers_m
+    first = env.scenario.circles.centers_m
     env.reset()
-    assert not np.array_equal(first, env._scenario.circles.centers_m)
+    assert not np.array_equal(first, env.scenario.circles.centers_m)
 
 
 @pytest.mark.parametrize(
@@ -124,7 +124,7 @@ def test_obstacles_do_not_accumulate_across_resets(env_id):
     counts = []
     for seed in (0, None, None, 5):
         env.reset(seed=seed)
-        scene = env._scene
+        scene = env.scene
         counts.append((len(scene.circle_radii_m), len(scene.vessel_hulls_m)))
     assert len(set(counts)) == 1
 
@@ -180,8 +180,13 @@ def test_info_and_reward_terms():
     state = info["state"]
     assert state.shape == (6,) and -np.pi <= state[2] < np.pi
     assert info["goal_distance"] == pytest.approx(
-        np.linalg.norm(env._scenario.path.end_m - state[:2])
+        np.linalg.norm(env.scenario.path.end_m - state[:2])
     )
+    np.testing.assert_array_equal(env.scene.position_m, state[:2])
+    assert env.navigation.progress == info["progress"]
+    assert env.rangefinder_reading.distances_m.shape == (env.rangefinder.n_rays,)
+    assert env.reward_params == env._reward_params
+    assert env.reward_params is not env._reward_params
 
 
 def test_following_a_straight_path_from_the_start():
