@@ -7,18 +7,22 @@ meets within ``range_m``, or ``range_m`` when it meets none.
 
 Obstacles are the scene's static circles (intersected analytically, so a circle is a true circle
 and not gym-auv's 17-vertex ring) and the moving vessels' hull polygons (intersected edge by edge).
-Both are vectorised over rays x obstacles after a cheap prune: an obstacle whose enclosing circle
-lies entirely beyond ``range_m`` is skipped. Rays are fresh every call; there is no stale reading.
+Pruning loses no accuracy: obstacles whose enclosing circle lies beyond ``range_m`` are skipped,
+and each remaining obstacle is intersected only with the rays inside its enclosing circle's
+angular window (thesis §4.1.2); all (ray, obstacle) candidate pairs are then solved in one
+vectorised pass. Rays are fresh every call; there is no stale reading.
 
-Inside an obstacle: if the sensor lies inside (or on the boundary of, for circles within
-``CONTACT_TOLERANCE_M``) an obstacle, every ray reads 0 m for that obstacle. gym-auv would instead report the exit point through the boundary; a sensor
-inside a hull is a collision, and 0 m says so on every ray.
+Inside an obstacle: if the sensor lies inside (or on the boundary of; for circles, within
+``CONTACT_TOLERANCE_M``) an obstacle, every ray reads 0 m for that obstacle. gym-auv would report
+the exit point through the boundary instead; a sensor inside a hull is a collision, and 0 m says
+so on every ray.
 
 Obstacle velocity (thesis ``v_y``): for a ray that hits a moving vessel, the vessel's **absolute**
-NED velocity (not relative to the own vessel, as in gym-auv) is projected on the ray. The radial
+NED velocity (not relative to the own vessel; as in gym-auv) is projected on the ray. The radial
 component is positive when the obstacle moves toward the sensor along the ray; the lateral
-component is positive toward the ray's left-to-right normal ``(-sin, cos)`` of the world ray angle,
-as gym-auv's component 0. Static circles read 0 for both.
+component is the projection on ``(-sin, cos)`` of the world ray angle, i.e. positive when the
+obstacle moves to the right of the ray seen from the sensor (gym-auv's component 0). Static
+circles read 0 for both.
 """
 
 from __future__ import annotations
