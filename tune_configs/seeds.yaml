@@ -14,7 +14,18 @@ algorithms:
     env_config:
       observation: {image: true, lidar: false, vector: false}   # 64x64 RGB ego image + 7 dense
     env_runners: {num_env_runners: 0, num_envs_per_env_runner: 1}
-    training: {}
+    # Thesis Table 3.7 (dreamerv2 facts 1.13): one lr 1e-5 for all three networks, B = L = 50,
+    # H 15, prefill 50 000, gamma 0.995, lambda 0.95, free nats 1.0, KL scale 1.0, an update
+    # every 10 env steps. Rewards squashed with tanh (thesis eq. 3.14).
+    training:
+      gamma: 0.995
+      lambda_: 0.95
+      horizon_H: 15
+      kl_balance: 0.8
+      kl_free_nats: 1.0
+      kl_scale: 1.0
+      reward_transform: tanh
+    reporting: {min_sample_timesteps_per_iteration: 1000}
   ppo:
     env_config:
       observation: {image: false, lidar: false, vector: true}   # dense + pooled rangefinder
@@ -47,7 +58,21 @@ budgets:
     checkpoint: {frequency: 5}
     algorithms:
       dreamerv2:
-        training: {}
+        # A CPU-sized model (the "small" preset narrowed to 96 units, CNN depth 8), short
+        # sequences and DMC learning rates, so that a few hundred updates fit in 8 minutes.
+        training:
+          model_size: small
+          model_overrides: {deter: 96, hidden: 96, stoch: 16, classes: 16, cnn_depth: 8,
+                            mlp_units: 96, head_units: 96, actor_units: 96, critic_units: 96}
+          batch_size_B: 16
+          batch_length_L: 32
+          prefill_steps: 1000
+          training_ratio: 64          # replayed rows per env step: one update per 8 env steps
+          world_model_lr: 3.0e-4
+          actor_lr: 8.0e-5
+          critic_lr: 8.0e-5
+          replay_capacity: 100000
+        reporting: {min_sample_timesteps_per_iteration: 250}
       ppo:
         env_runners: {num_envs_per_env_runner: 4}
         training: {train_batch_size_per_learner: 4096, minibatch_size: 256}
@@ -57,8 +82,17 @@ budgets:
     checkpoint: {frequency: 50}
     algorithms:
       dreamerv2:
-        learners: {num_gpus_per_learner: 1}
-        training: {}
+        learners: {num_gpus_per_learner: 1}   # one GPU per trial; drop this line for CPU nodes
+        training:
+          model_size: thesis        # ~18 M parameters (thesis Table 6.1)
+          batch_size_B: 50
+          batch_length_L: 50
+          prefill_steps: 50000
+          train_every: 10
+          world_model_lr: 1.0e-5
+          actor_lr: 1.0e-5
+          critic_lr: 1.0e-5
+          replay_capacity: 500000   # image rows are 12 KiB: ~6 GB of RAM per trial
       ppo:
         env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
         training: {train_batch_size_per_learner: 8192, minibatch_size: 256}

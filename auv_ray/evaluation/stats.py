@@ -42,7 +42,9 @@ def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> E
     denominator = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    return Estimate(p, max(0.0, centre - half), min(1.0, centre + half), n, "wilson")
+    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact at the ends: no rounding
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return Estimate(p, float(low), float(high), n, "wilson")
 
 
 def rate_estimate(flags: Sequence[bool], confidence: float = CONFIDENCE) -> Estimate:

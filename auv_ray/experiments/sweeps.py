@@ -151,8 +151,13 @@ def load_sweep_file(name: str, sweep_dir: Path = SWEEP_DIR) -> dict[str, Any]:
             f"unknown sweep '{name}': allowed are {', '.join(available_sweeps(sweep_dir))} "
             f"or a path to a .yaml file"
         )
-    with path.open() as f:
-        raw = yaml.safe_load(f)
+    try:
+        with path.open() as f:
+            raw = yaml.safe_load(f)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise SweepConfigError(f"sweep file {path} is not valid YAML{where}") from None
     if not isinstance(raw, dict):
         raise SweepConfigError(f"sweep file {path} must hold a mapping at the top level")
     return raw
