@@ -114,6 +114,7 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true", help="cProfile MovingObstacles steps")
     args = parser.parse_args()
 
+    load_before = os.getloadavg()[0]
     rows = []
     for env_id in ENV_IDS:
         env_times = time_env(env_id, args.steps, args.resets)
@@ -132,6 +133,10 @@ def main() -> None:
         )
     mo = rows[0]
     print()
+    print(
+        f"Load average (1 min) {load_before:.1f} before, {os.getloadavg()[0]:.1f} after, on "
+        f"{os.cpu_count()} CPUs: absolute times grow with load, the oracle ratio much less."
+    )
     print(
         f"Targets (MovingObstacles): step {mo[1]['step_ms']:.3f} <= {TARGET_STEP_MS} ms "
         f"[{'met' if mo[1]['step_ms'] <= TARGET_STEP_MS else 'MISSED'}], "
