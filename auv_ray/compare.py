@@ -50,17 +50,11 @@ GRID_POINTS = 100
 
 
 def mean_ci95(values: list[float]) -> tuple[float, float, float]:
-    """Mean and 95 % Student-t interval across seeds (NaN bounds for fewer than two values)."""
-    from scipy import stats
+    """Mean and 95 % Student-t interval across seeds (the evaluation package's estimate)."""
+    from auv_ray.evaluation.stats import mean_estimate
 
-    data = np.asarray([v for v in values if math.isfinite(v)], dtype=float)
-    if data.size == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(data.mean())
-    if data.size < 2:
-        return mean, math.nan, math.nan
-    half = float(stats.t.ppf(0.975, data.size - 1) * data.std(ddof=1) / math.sqrt(data.size))
-    return mean, mean - half, mean + half
+    estimate = mean_estimate(values)
+    return estimate.value, estimate.ci_low, estimate.ci_high
 
 
 def group_by_algorithm(trials: list[TrialCurves]) -> dict[str, list[TrialCurves]]:

@@ -15,15 +15,15 @@ Time alignment: observation ``t`` is what the agent saw before its action ``a_t`
 receives ``a_{t-1}`` with observation ``t`` (zero at the episode start), so the imagined step
 ``C + k`` is driven by ``a_{C+k-1}``. Episode ``K`` is reset with seed ``S + K``.
 
-``PATH`` may be an RLlib algorithm checkpoint folder, a Tune trial folder (its latest
-``checkpoint_*`` is used) or the module folder ``<ckpt>/learner_group/learner/rl_module/default_policy``.
+``PATH`` may be an RLlib algorithm checkpoint folder, a Tune trial folder (its best checkpoint by
+success rate) or a sweep folder (its best DreamerV2 trial), found as ``python -m auv_ray.evaluate``
+finds them.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import pickle
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,86 +35,38 @@ from auv_ray.interpret import imagination
 
 logger = logging.getLogger(__name__)
 
-MODULE_SUBDIR = Path("learner_group") / "learner" / "rl_module" / "default_policy"
 DREAMER_ALGORITHM = "DreamerV2"
 
 
 class CheckpointError(ValueError):
-    """A checkpoint path that cannot be used (missing, not RLlib, or the wrong algorithm)."""
+    """A checkpoint that cannot be pictured (the wrong algorithm, or no env to run it on)."""
 
 
-@dataclass(frozen=True)
-class ResolvedCheckpoint:
-    algorithm_dir: Path | None  # the algorithm checkpoint (None when given only a module folder)
-    module_dir: Path
-    algorithm: str  # the Algorithm class name, e.g. "DreamerV2" or "PPO"
-    env_id: str | None
-    env_config: dict[str, Any]
+def dreamer_checkpoint(path: str | Path):
+    """The DreamerV2 checkpoint at ``path`` (``auv_ray.evaluation.checkpoints.find_checkpoints``
+    rules: a checkpoint, a trial folder's best checkpoint, or a sweep's best DreamerV2 trial)."""
+    from auv_ray.evaluation.checkpoints import find_checkpoints
+
+    found = find_checkpoints(path)
+    for info in found:
+        if info.algorithm == DREAMER_ALGORITHM:
+            return info
+    algorithms = ", ".join(sorted({info.algorithm for info in found}))
+    raise CheckpointError(
+        f"{path} holds a {algorithms} policy; imagine needs a {DREAMER_ALGORITHM} checkpoint "
+        "(only it has a world model)"
+    )
 
 
-def _latest_checkpoint(trial_dir: Path) -> Path | None:
-    candidates = sorted(trial_dir.glob("checkpoint_*"), key=lambda p: p.name)
-    return candidates[-1] if candidates else None
-
-
-def resolve_checkpoint(path: str | Path) -> ResolvedCheckpoint:
-    """Find the module folder and the training config behind ``path`` (see the module docstring)."""
-    path = Path(path)
-    if not path.exists():
-        raise CheckpointError(f"checkpoint path does not exist: {path}")
-    algorithm_dir: Path | None = None
-    if (path / "rllib_checkpoint.json").is_file() and (path / MODULE_SUBDIR).is_dir():
-        algorithm_dir = path
-    elif (path / "progress.csv").is_file() or any(path.glob("checkpoint_*")):
-        algorithm_dir = _latest_checkpoint(path)
-        if algorithm_dir is None:
-            raise CheckpointError(f"{path} is a Tune trial folder without any checkpoint_* inside")
-    elif (path / "module_state.pkl").exists() or (path / "class_and_ctor_args.pkl").is_file():
-        module_dir = path
-        return ResolvedCheckpoint(None, module_dir, _module_algorithm(module_dir), None, {})
-    else:
-        raise CheckpointError(
-            f"{path} is not an RLlib checkpoint (expected rllib_checkpoint.json and {MODULE_SUBDIR})"
-        )
-    module_dir = algorithm_dir / MODULE_SUBDIR
-    if not module_dir.is_dir():
-        raise CheckpointError(f"{algorithm_dir} has no RLModule folder {MODULE_SUBDIR}")
-    algorithm, env_id, env_config = _algorithm_config(algorithm_dir)
-    return ResolvedCheckpoint(algorithm_dir, module_dir, algorithm, env_id, env_config)
-
-
-def _algorithm_config(algorithm_dir: Path) -> tuple[str, str | None, dict[str, Any]]:
-    with (algorithm_dir / "class_and_ctor_args.pkl").open("rb") as handle:
-        stored = pickle.load(handle)
-    config = stored["ctor_args_and_kwargs"][0][0]
-    if not isinstance(config, dict):
-        config = config.to_dict()
-    env_id = config.get("env")
-    return stored["class"].__name__, env_id if isinstance(env_id, str) else None, dict(config.get("env_config") or {})
-
-
-def _module_algorithm(module_dir: Path) -> str:
-    with (module_dir / "class_and_ctor_args.pkl").open("rb") as handle:
-        module_class = pickle.load(handle)["class"]
-    return DREAMER_ALGORITHM if module_class.__name__ == "DreamerV2TorchRLModule" else module_class.__name__
-
-
-def load_world_model(checkpoint: ResolvedCheckpoint):
-    """The ``DreamerV2Model`` inside the checkpoint's RLModule, or a clear wrong-algorithm error."""
-    if checkpoint.algorithm != DREAMER_ALGORITHM:
-        raise CheckpointError(
-            f"{checkpoint.module_dir} holds a {checkpoint.algorithm} policy; imagine needs a "
-            f"{DREAMER_ALGORITHM} checkpoint (only it has a world model)"
-        )
+def load_world_model(module_path: Path):
+    """The ``DreamerV2Model`` inside a DreamerV2 RLModule checkpoint folder."""
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     from auv_ray.algorithms.dreamerv2 import DreamerV2TorchRLModule
 
-    module = RLModule.from_checkpoint(str(checkpoint.module_dir))
+    module = RLModule.from_checkpoint(str(module_path))
     if not isinstance(module, DreamerV2TorchRLModule):
-        raise CheckpointError(
-            f"{checkpoint.module_dir} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint"
-        )
+        raise CheckpointError(f"{module_path} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint")
     module.eval()
     return module.model
 
@@ -209,11 +161,9 @@ def run(
     from auv_ray.experiments.environments import split_env_config
 
     torch.set_num_threads(1)
-    checkpoint = resolve_checkpoint(checkpoint_path)
-    model = load_world_model(checkpoint)
+    checkpoint = dreamer_checkpoint(checkpoint_path)
+    model = load_world_model(checkpoint.module_path)
     env_id = env_id or checkpoint.env_id
-    if env_id is None:
-        raise CheckpointError(f"{checkpoint_path} does not say which env it was trained on; pass --env")
     env_config, _ = split_env_config(checkpoint.env_config)
     env = gym.make(env_id, config=env_config)
     out = Path(out_dir)
@@ -233,7 +183,7 @@ def run(
     summary = imagination.horizon_summary(all_errors, context)
     imagination.write_summary_csv(summary, out / "error_vs_horizon.csv")
     imagination.plot_summary(summary, context, out / "error_vs_horizon.png")
-    (out / "summary.md").write_text(imagination.summary_markdown(summary, context, str(checkpoint_path)))
+    (out / "summary.md").write_text(imagination.summary_markdown(summary, context, str(checkpoint.path)))
     return summary
 
 
@@ -253,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         run(args.checkpoint, args.env, args.seed, args.context, args.horizon, args.episodes, args.out)
-    except (CheckpointError, FileNotFoundError, ValueError) as error:
+    except (FileNotFoundError, ValueError) as error:  # CheckpointError and CheckpointNotFoundError too
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"pictures and summary: {Path(args.out) / 'summary.md'}")
