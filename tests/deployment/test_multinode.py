@@ -46,8 +46,13 @@ def _free_port() -> int:
 
 
 def _child_env() -> dict[str, str]:
-    """This process's environment with the project's headless, single-thread settings."""
+    """This process's environment with the project's headless, single-thread settings.
+
+    The interpreter's folder goes first on PATH, so `python` in a job entrypoint is this one,
+    as it is in the image.
+    """
     env = dict(os.environ)
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     env.update(
         OMP_NUM_THREADS="1",
         MKL_NUM_THREADS="1",
