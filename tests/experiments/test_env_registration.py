@@ -66,3 +66,37 @@ def test_creator_is_picklable_and_rejects_bad_input():
         create_env("auv_ray/Nope-v0", {})
     with pytest.raises(KeyError, match="observation.colour"):
         create_env("auv_ray/Crossing-v0", {"observation": {"colour": 1}})
+
+
+def _sample_with_rllib(seed):
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
+
+    config = (
+        PPOConfig()
+        .environment("auv_ray/PathFollowing-v0", env_config={"observation": {"vector": True}})
+        .env_runners(num_env_runners=0, num_envs_per_env_runner=2)
+        .debugging(seed=seed)
+    )
+    runner = SingleAgentEnvRunner(config=config)
+    try:
+        episodes = runner.sample(num_timesteps=40, random_actions=True)
+        env = runner.env.unwrapped.envs[0].unwrapped
+        return episodes, env
+    finally:
+        runner.stop()
+
+
+@pytest.mark.slow
+def test_rllib_env_runner_builds_seeds_and_steps_the_registered_env():
+    import ray
+
+    register_rllib_envs()
+    episodes, env = _sample_with_rllib(seed=5)
+    again, _ = _sample_with_rllib(seed=5)
+    assert not ray.is_initialized()
+    assert isinstance(env, AUVEnv) and env.scenario_name == "path_following"
+    assert sum(len(e) for e in episodes) == 40
+    first_obs = np.stack([e.get_observations(0) for e in episodes])
+    assert first_obs.shape[1:] == (34,) and first_obs.dtype == np.float32
+    np.testing.assert_array_equal(first_obs, np.stack([e.get_observations(0) for e in again]))
