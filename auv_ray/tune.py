@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import shlex
 import signal
 import sys
 from collections.abc import Sequence
@@ -97,6 +98,8 @@ def _forward_sigterm_to_tune() -> None:
 
     def handler(signum, frame):
         logger.warning("SIGTERM received: stopping the sweep after saving its state")
+        if signal.getsignal(signal.SIGUSR1) in (signal.SIG_DFL, None):
+            raise KeyboardInterrupt  # Tune is not running yet: nothing to save
         os.kill(os.getpid(), signal.SIGUSR1)
 
     signal.signal(signal.SIGTERM, handler)
@@ -104,7 +107,8 @@ def _forward_sigterm_to_tune() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the process exit code (0 done, 1 failed trials, 130 interrupted)."""
-    args = build_parser().parse_args(argv)
+    given = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(given)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     from auv_ray.experiments import cluster, sweeps
 
@@ -143,7 +147,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except cluster.ClusterUnreachableError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
     outcomes = []
+    interrupted = False
     try:
         for exp in plan.experiments:
             outcome = runner.run_experiment(
@@ -155,18 +162,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
             outcomes.append(outcome)
             if outcome.interrupted:
+                interrupted = True
                 break
+            for report in runner.evaluate_experiment(plan, exp):
+                print(f"evaluation report: {report / 'summary.md'}")
     except (SweepConfigError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
         import ray
 
         ray.shutdown()
-    if any(o.interrupted for o in outcomes):
+    if interrupted:
         print(
-            f"interrupted; continue with: python -m auv_ray.tune --sweep {args.sweep} "
-            f"--budget {args.budget} --storage-path {plan.storage_path} --resume",
+            "interrupted; continue with: python -m auv_ray.tune "
+            + shlex.join([a for a in given if a != "--resume"] + ["--resume"]),
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED

@@ -8,6 +8,7 @@ checkpoint:
   num_to_keep: 3       # the best 3 by success rate are kept, and always the latest
   at_end: true
 max_failures: 3        # a failed trial restarts from its latest checkpoint up to 3 times
+evaluation_episodes: 0 # seeded episodes per trial's best checkpoint after training (0 = none)
 
 algorithms:
   dreamerv2:
@@ -80,6 +81,7 @@ budgets:
     # Thesis scale: 1.3 M env steps for DreamerV2 (thesis Table 3.7), Meyer's PPO with 8 runners.
     stop: {num_env_steps_sampled_lifetime: 1300000}
     checkpoint: {frequency: 50}
+    evaluation_episodes: 500   # as in the thesis
     algorithms:
       dreamerv2:
         learners: {num_gpus_per_learner: 1}   # one GPU per trial; drop this line for CPU nodes

@@ -6,6 +6,7 @@ seeds: 2
 checkpoint: {frequency: 1, num_to_keep: 2, at_end: true}
 max_failures: 2
 max_concurrent_trials: 2
+evaluation_episodes: 2   # exercises the final evaluation of every trial's best checkpoint
 
 algorithms:
   dreamerv2:

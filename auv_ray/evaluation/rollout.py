@@ -51,16 +51,13 @@ def _scene_of(env) -> Any:
 
 def run_job(job: EpisodeJob) -> list[EpisodeRecord]:
     """Run ``job``'s episodes in this process."""
-    import gymnasium as gym
     import torch
 
-    import auv_ray  # noqa: F401  (registers the env ids)
     from auv_ray.evaluation.policy import ModulePolicy
-    from auv_ray.experiments.environments import split_env_config
+    from auv_ray.experiments.environments import make_experiment_env
 
     torch.set_num_threads(1)
-    env_config, _ = split_env_config(job.env_config)  # never inject faults into evaluation
-    env = gym.make(job.env_id, config=env_config)
+    env = make_experiment_env(job.env_id, job.env_config, inject_faults=False)
     policy = ModulePolicy.from_checkpoint(job.module_path, env.action_space)
     records = []
     for index in job.indices:

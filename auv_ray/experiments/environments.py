@@ -1,8 +1,10 @@
-"""The env creator the sweeps train on: the registered Gymnasium env, plus optional fault injection.
+"""The env creator the sweeps train on: an auv_ray env (or any Gymnasium id), plus optional
+fault injection.
 
 ``register_experiment_env(env_id)`` registers ``env_id`` with RLlib (``ray.tune.register_env``)
-under the same name. The creator strips the experiment-only option ``fault_injection`` from the
-env config, builds ``gym.make(env_id, config=...)`` and wraps it when the option is present.
+under the same name, replacing the plain creator of ``env_registration``: this one also strips
+the experiment-only option ``fault_injection`` from the env config and wraps the env when the
+option is present.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ from typing import Any
 
 import gymnasium as gym
 
-import auv_ray  # noqa: F401  (registers the auv_ray/* Gymnasium ids in every worker process)
+from auv_ray.envs import ENV_IDS
+from auv_ray.experiments.env_registration import create_env
 from auv_ray.experiments.fault_injection import (
     FAULT_INJECTION_KEY,
     FaultInjectionWrapper,
@@ -27,11 +30,14 @@ def split_env_config(env_config: Mapping[str, Any]) -> tuple[dict[str, Any], dic
     return config, (validate_fault_config(fault) if fault is not None else None)
 
 
-def make_experiment_env(env_id: str, env_config: Mapping[str, Any]) -> gym.Env:
-    """``gym.make(env_id, config=...)``, wrapped with fault injection when configured."""
+def make_experiment_env(
+    env_id: str, env_config: Mapping[str, Any], *, inject_faults: bool = True
+) -> gym.Env:
+    """The env ``env_id`` (auv_ray ids with their config dict, other Gymnasium ids with the
+    config as keyword arguments), wrapped with fault injection when configured and wanted."""
     config, fault = split_env_config(env_config)
-    env = gym.make(env_id, config=config)
-    if fault is not None:
+    env = create_env(env_id, config) if env_id in ENV_IDS else gym.make(env_id, **config)
+    if fault is not None and inject_faults:
         env = FaultInjectionWrapper(env, **fault)
     return env
 

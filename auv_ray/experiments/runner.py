@@ -36,6 +36,8 @@ REPORTER_METRICS = {
     "time_total_s": "time [s]",
 }
 REPORT_EVERY_S = 30
+# Final evaluations use seeds EVALUATION_SEED + i, far from the training seeds 0..N-1.
+EVALUATION_SEED = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -214,6 +216,23 @@ def run_experiment(
         num_terminated=grid.num_terminated,
         num_errors=grid.num_errors,
     )
+
+
+def evaluate_experiment(plan: SweepPlan, exp: ExperimentPlan) -> list[Path]:
+    """Evaluate every trial's best checkpoint (``evaluation_episodes`` seeded episodes each) into
+    ``<experiment>/evaluation/<trial>/``; returns the report folders."""
+    from auv_ray.evaluation.checkpoints import find_checkpoints
+    from auv_ray.evaluation.evaluator import evaluate_checkpoint
+
+    if exp.evaluation_episodes == 0 or "://" in plan.storage_path:
+        return []
+    folder = Path(experiment_path(plan, exp))
+    reports = []
+    for info in find_checkpoints(folder, trials="all"):
+        out = folder / "evaluation" / info.trial
+        evaluate_checkpoint(info, out, episodes=exp.evaluation_episodes, seed=EVALUATION_SEED)
+        reports.append(out)
+    return reports
 
 
 def configure_tune_output() -> None:
