@@ -23,7 +23,7 @@ ARG RAY_IMAGE_TAG=2.60.0-py311
 FROM rayproject/ray:${RAY_IMAGE_TAG}
 
 # Which torch wheel to install:
-#   cpu  - the CPU-only wheel from the PyTorch CPU index (no CUDA libraries, ~0.2 GB instead of ~3 GB)
+#   cpu  - the CPU-only wheel from the PyTorch CPU index (no CUDA libraries: ~0.2 GB, not ~3 GB)
 #   cuda - PyPI's default torch wheel, which is built with CUDA and pulls NVIDIA's runtime wheels;
 #          use it with a `-gpu` / `-cuXXX` base tag.
 ARG TORCH_VARIANT=cpu

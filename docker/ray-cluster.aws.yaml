@@ -5,8 +5,9 @@
 #   pip install "ray[default]==2.60.0" boto3   # on your laptop, once
 #   ray up docker/ray-cluster.aws.yaml
 #   ray exec docker/ray-cluster.aws.yaml --tmux \
-#     "python -m auv_ray.tune --sweep seeds --budget full --address auto --storage-path s3://YOUR-BUCKET/auv_ray/results"
-#   ray attach docker/ray-cluster.aws.yaml --tmux   # watch the Tune progress table (Ctrl-b d detaches)
+#     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
+#        --storage-path s3://YOUR-BUCKET/auv_ray/results"
+#   ray attach docker/ray-cluster.aws.yaml --tmux   # the Tune progress table (Ctrl-b d detaches)
 #   ray dashboard docker/ray-cluster.aws.yaml        # http://127.0.0.1:8265
 #   ray down docker/ray-cluster.aws.yaml             # results stay in the bucket
 #

@@ -10,7 +10,8 @@
 #   pip install "ray[default]==2.60.0"   # on your laptop, once
 #   ray up docker/ray-cluster.local.yaml
 #   ray exec docker/ray-cluster.local.yaml --tmux \
-#     "python -m auv_ray.tune --sweep seeds --budget full --address auto --storage-path /mnt/auv_ray/results"
+#     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
+#        --storage-path /mnt/auv_ray/results"
 #   ray attach docker/ray-cluster.local.yaml --tmux   # watch the Tune progress table
 #   ray down docker/ray-cluster.local.yaml            # stops Ray; results stay in /mnt/auv_ray
 #

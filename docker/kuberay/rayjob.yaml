@@ -54,7 +54,9 @@ spec:
       template:
         spec:
           securityContext:
-            fsGroup: 100  # the image's `ray` user (group users=100) can write the volume
+            # The image's `ray` user (uid 1000, gid 100) writes the volume. NFS volumes ignore
+            # fsGroup: export the share writable for uid 1000 instead.
+            fsGroup: 100
           containers:
             - name: ray-head
               image: REGISTRY/auv_ray:0.1.0-gpu  # CHANGE: your pushed image
