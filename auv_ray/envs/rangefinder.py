@@ -99,11 +99,15 @@ class Rangefinder:
             rel_V_K_2 = hulls[vessel_ids] - position_m
             center_V_2, radius_V = _enclosing_circles(rel_V_K_2)
             ray_P, obs_P = self._candidate_pairs(center_V_2, radius_V, heading_rad)
+            # the sensor can only be inside a hull whose enclosing circle holds it
+            inside_V = (center_V_2**2).sum(axis=1) <= radius_V**2
+            if inside_V.any():
+                inside_V[inside_V] = _origin_inside(rel_V_K_2[inside_V])
             t_P = _ray_polygon_distances(
                 dirs_R_2[ray_P],
                 rel_V_K_2[obs_P],
                 np.roll(rel_V_K_2, -1, axis=1)[obs_P],
-                _origin_inside(rel_V_K_2)[obs_P],
+                inside_V[obs_P],
             )
             candidates.append((ray_P, t_P, vessel_ids[obs_P] + n_circles))
 
@@ -187,12 +191,16 @@ def _enclosing_circles(hulls_M_K_2) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
-    """Indices of hulls whose enclosing circle reaches within ``range_m`` of ``position_m``."""
+    """Indices of hulls whose bounding box reaches within ``range_m`` of ``position_m``.
+
+    A box test is looser than the range circle (it keeps hulls near the box corners) and
+    cheaper; the angular window and the exact intersection do the rest.
+    """
     if hulls_M_K_2.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
-    centers, radii = _enclosing_circles(hulls_M_K_2)
-    dist = np.sqrt(((centers - position_m) ** 2).sum(axis=1))
-    return np.flatnonzero(dist - radii <= range_m)
+    lo = hulls_M_K_2.min(axis=1) - position_m
+    hi = hulls_M_K_2.max(axis=1) - position_m
+    return np.flatnonzero(((lo <= range_m) & (hi >= -range_m)).all(axis=1))
 
 
 def _ray_circle_distances(dirs_P_2, rel_P_2, radii_P) -> np.ndarray:

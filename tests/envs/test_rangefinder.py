@@ -23,16 +23,21 @@ TOL_M = 1e-6
 
 
 def _tangent_distances(rf: Rangefinder, scene) -> np.ndarray:
-    """[R, C] along-ray distance to circles the ray touches within 1e-9 m (a tangency), else nan.
+    """[R, C + M K] along-ray distance where a ray grazes within 1e-9 m, else nan.
 
-    At an exact tangency whether the ray hits is decided by the last bit of the ray direction,
-    so either the tangent point or the oracle's answer is accepted there.
+    Grazing means touching a circle or passing a hull vertex. There, whether the ray hits is
+    decided by the last bit of the ray direction, so either the grazing point or the oracle's
+    answer is accepted.
     """
     dirs = rf.ray_directions_ned(scene.heading_rad)
-    rel = scene.circle_centers_m - scene.position_m
+    rel = (
+        np.concatenate((scene.circle_centers_m, scene.vessel_hulls_m.reshape(-1, 2)))
+        - scene.position_m
+    )
+    radii = np.concatenate((scene.circle_radii_m, np.zeros(scene.vessel_hulls_m[..., 0].size)))
     t_ca = dirs @ rel.T
     perp = np.abs(dirs[:, :1] * rel[:, 1] - dirs[:, 1:] * rel[:, 0])
-    tangent = (np.abs(perp - scene.circle_radii_m) <= 1e-9) & (t_ca > 0)
+    tangent = (np.abs(perp - radii) <= 1e-9) & (t_ca > 0)
     return np.where(tangent, t_ca, np.nan)
 
 
