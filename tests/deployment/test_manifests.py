@@ -270,8 +270,9 @@ def assert_valid_dry_run(argv: list[str], capsys) -> str:
     capsys.readouterr()
     assert tune_main([*argv[3:], "--dry-run"]) == 0, shlex.join(argv)
     out = capsys.readouterr().out
-    (storage_line,) = [line for line in out.splitlines() if line.strip().startswith("storage:")]
-    storage = storage_line.split(":", 1)[1].strip()
+    storage_lines = [line for line in out.splitlines() if line.strip().startswith("storage:")]
+    assert len(storage_lines) == 1, f"the dry-run names no single storage path:\n{out}"
+    storage = storage_lines[0].split(":", 1)[1].strip()
     assert storage == _option(argv, "--storage-path"), "the CLI resolved another storage path"
     return storage
 
