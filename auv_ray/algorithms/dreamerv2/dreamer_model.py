@@ -327,24 +327,23 @@ class DreamerV2Model(nn.Module):
         scales = hyper["loss_scales"]
 
         # World model (paper eq. 2 / official WorldModel.loss).
-        post = self.world_model.observe(obs, prev_actions_B_L, is_first_B_L, generator=generator)
+        wm = self.world_model
+        inputs = wm.preprocess(obs, prev_actions_B_L, is_first_B_L)
+        post = wm.observe_inputs(inputs, prev_actions_B_L, is_first_B_L, generator=generator)
         features_B_L = post["features"]
         kl_loss, kl_value = L.kl_balanced_loss(
             post["post_logits"], post["prior_logits"], hyper["kl_balance"],
             hyper["kl_free_nats"], hyper["kl_free_avg"],
         )
-        predictions = self.world_model.decode(features_B_L)
-        targets = self.world_model.preprocess_targets(obs)
-        event_dims = {key: len(shape) for key, shape in self.obs_shapes.items()}
-        recon = L.reconstruction_losses(predictions, targets, event_dims)
+        recon = L.reconstruction_losses(wm.decoder(features_B_L.flatten(0, 1)), inputs)
         reward_targets_B_L = L.transform_rewards(rewards_B_L, hyper["reward_transform"])
-        reward_loss = L.reward_loss(self.world_model.reward_head(features_B_L), reward_targets_B_L)
+        reward_loss = L.reward_loss(wm.reward_head(features_B_L), reward_targets_B_L)
         wm_loss = hyper["kl_scale"] * kl_loss + scales.get("reward", 1.0) * reward_loss
         for key, value in recon.items():
             wm_loss = wm_loss + scales.get(key, 1.0) * value
         metrics: dict[str, torch.Tensor] = {}
         if hyper["pred_continue"]:
-            continue_logits_B_L = self.world_model.continue_head(features_B_L)
+            continue_logits_B_L = wm.continue_head(features_B_L)
             cont_loss = L.continue_loss(
                 continue_logits_B_L, L.continue_targets(is_terminated_B_L, gamma)
             )
@@ -390,9 +389,14 @@ class DreamerV2Model(nn.Module):
         horizon = int(hyper["horizon"])
         actor_grad = self._resolve_actor_grad(hyper["actor_grad"])
 
+        # Only the dynamics objective backpropagates through imagined actions; for pure
+        # REINFORCE the rollout is built without a graph (the world model is frozen anyway).
+        detach_actions = actor_grad == "reinforce"
+
         def policy(features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
             params = self.actor(features)
-            return self.actor.dist(params).sample(generator), params
+            action = self.actor.dist(params).sample(generator)
+            return (action.detach() if detach_actions else action), params
 
         wm = self.world_model
         with frozen(wm):

@@ -76,7 +76,7 @@ def kl_balanced_loss(
     Args:
         post_logits, prior_logits: ``[..., stoch, classes]``.
     Returns:
-        ``(loss, kl)``: scalar loss and scalar mean KL(q ‖ p) (for logging, no stop-gradient).
+        ``(loss, kl)``: scalar loss and the detached scalar mean KL(q ‖ p) (for logging).
     """
     if not 0.0 <= balance <= 1.0:
         raise ValueError(f"kl balance must lie in [0, 1], got {balance}")
@@ -85,10 +85,9 @@ def kl_balanced_loss(
             "post_logits and prior_logits must have the same shape [..., stoch, classes], got "
             f"{tuple(post_logits.shape)} and {tuple(prior_logits.shape)}"
         )
-    kl_value = categorical_kl(post_logits, prior_logits)
     kl_train_prior = categorical_kl(post_logits.detach(), prior_logits)
     kl_train_post = categorical_kl(post_logits, prior_logits.detach())
-    free = torch.as_tensor(free_nats, dtype=kl_value.dtype, device=kl_value.device)
+    free = torch.as_tensor(free_nats, dtype=kl_train_prior.dtype, device=kl_train_prior.device)
     if free_avg:
         loss_prior = torch.maximum(kl_train_prior.mean(), free)
         loss_post = torch.maximum(kl_train_post.mean(), free)
@@ -96,7 +95,7 @@ def kl_balanced_loss(
         loss_prior = torch.maximum(kl_train_prior, free).mean()
         loss_post = torch.maximum(kl_train_post, free).mean()
     loss = balance * loss_prior + (1.0 - balance) * loss_post
-    return loss, kl_value.mean()
+    return loss, kl_train_prior.detach().mean()
 
 
 def unit_normal_nll(prediction: torch.Tensor, target: torch.Tensor, event_dims: int) -> torch.Tensor:
@@ -116,15 +115,21 @@ def unit_normal_nll(prediction: torch.Tensor, target: torch.Tensor, event_dims: 
 
 
 def reconstruction_losses(
-    predictions: dict[str, torch.Tensor],
-    targets: dict[str, torch.Tensor],
-    event_dims: dict[str, int],
+    predictions: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
 ) -> dict[str, torch.Tensor]:
-    """Per-observation-key unit-variance Normal NLL averaged over the leading (batch, time) dims."""
-    return {
-        key: unit_normal_nll(predictions[key], targets[key], event_dims[key]).mean()
-        for key in predictions
-    }
+    """Per-key unit-variance Normal NLL (½·SSE over each sample's event dims, constant dropped),
+    averaged over the leading sample axis; all tensors ``[N, ...event]``."""
+    out = {}
+    for key, prediction in predictions.items():
+        target = targets[key]
+        if prediction.shape != target.shape:
+            raise ValueError(
+                f"prediction {tuple(prediction.shape)} and target {tuple(target.shape)} for "
+                f"{key!r} must match"
+            )
+        sse = torch.nn.functional.mse_loss(prediction, target, reduction="sum")
+        out[key] = 0.5 * sse / prediction.shape[0]
+    return out
 
 
 def transform_rewards(rewards: torch.Tensor, transform: str) -> torch.Tensor:

@@ -16,7 +16,7 @@ from torch import nn
 
 from auv_ray.algorithms.dreamerv2.model_sizes import ModelSize
 from auv_ray.algorithms.dreamerv2.networks.decoder import MultiDecoder
-from auv_ray.algorithms.dreamerv2.networks.encoder import MultiEncoder, preprocess_image
+from auv_ray.algorithms.dreamerv2.networks.encoder import MultiEncoder
 from auv_ray.algorithms.dreamerv2.networks.heads import ScalarHead
 from auv_ray.algorithms.dreamerv2.networks.rssm import RSSM
 
@@ -71,13 +71,6 @@ class WorldModel(nn.Module):
     def initial_state(self, batch_size: int, device=None) -> dict[str, torch.Tensor]:
         return self.rssm.initial_state(batch_size, device)
 
-    def preprocess_targets(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """Observations in the decoder's output space (images to [−0.5, 0.5], vectors float)."""
-        return {
-            key: preprocess_image(value) if key in self.encoder.image_keys else value.float()
-            for key, value in obs.items()
-        }
-
     def _check_sequence(
         self, obs: dict[str, torch.Tensor], prev_actions: torch.Tensor, is_first: torch.Tensor
     ) -> tuple[int, int]:
@@ -105,11 +98,13 @@ class WorldModel(nn.Module):
             )
         return batch, length
 
-    def embed(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        """Encode ``[B, L, ...]`` observations into ``[B, L, embed_dim]``."""
-        batch, length = next(iter(obs.values())).shape[:2]
-        flat = {key: value.flatten(0, 1) for key, value in obs.items()}
-        return self.encoder(flat).unflatten(0, (batch, length))
+    def preprocess(
+        self, obs: dict[str, torch.Tensor], prev_actions: torch.Tensor, is_first: torch.Tensor
+    ) -> dict[str, torch.Tensor]:
+        """Validate a ``[B, L]`` sequence and return the flat ``[B·L, ...]`` network inputs
+        (images float NCHW in [−0.5, 0.5], vectors float); they are also the decoder targets."""
+        self._check_sequence(obs, prev_actions, is_first)
+        return self.encoder.preprocess({key: value.flatten(0, 1) for key, value in obs.items()})
 
     def observe(
         self,
@@ -130,10 +125,23 @@ class WorldModel(nn.Module):
             ``z_flat`` ``[B, L, stoch·classes]``, ``post_logits`` and ``prior_logits``
             ``[B, L, stoch, classes]``, ``features`` ``[B, L, deter + stoch·classes]``.
         """
-        batch, length = self._check_sequence(obs, prev_actions, is_first)
+        inputs = self.preprocess(obs, prev_actions, is_first)
+        return self.observe_inputs(inputs, prev_actions, is_first, state, sample, generator)
+
+    def observe_inputs(
+        self,
+        inputs: dict[str, torch.Tensor],
+        prev_actions: torch.Tensor,
+        is_first: torch.Tensor,
+        state: dict[str, torch.Tensor] | None = None,
+        sample: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> dict[str, torch.Tensor]:
+        """:meth:`observe` on inputs already returned by :meth:`preprocess`."""
+        batch, length = is_first.shape
         if state is not None and tuple(state["h"].shape[:1]) != (batch,):
             raise ValueError(f"state batch {tuple(state['h'].shape)} does not match B = {batch}")
-        embed = self.embed(obs)
+        embed = self.encoder.encode(inputs).unflatten(0, (batch, length))
         out = self.rssm.observe(embed, prev_actions.float(), is_first, state, sample, generator)
         latent_shape = (self.rssm.stoch, self.rssm.classes)
         return {
@@ -172,9 +180,12 @@ class WorldModel(nn.Module):
         return self.rssm.features(state["h"], state["z"])
 
     def decode(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Decoder means per key for features ``[..., F]`` (images HWC in [−0.5, 0.5])."""
+        """Decoder means per key for features ``[..., F]`` (images ``[..., H, W, C]`` in
+        [−0.5, 0.5], as the environment's HWC layout)."""
         lead = features.shape[:-1]
         out = self.decoder(features.reshape(-1, features.shape[-1]))
+        for key in self.encoder.image_keys:
+            out[key] = out[key].permute(0, 2, 3, 1)
         return {key: value.reshape(*lead, *value.shape[1:]) for key, value in out.items()}
 
     def imagine(

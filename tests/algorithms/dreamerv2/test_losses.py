@@ -170,6 +170,18 @@ def test_unit_normal_nll_sums_event_dims():
     torch.testing.assert_close(L.unit_normal_nll(pred, target, 2), torch.full((2,), 6.0))
 
 
+def test_reconstruction_losses_are_half_sse_per_sample_averaged():
+    gen = torch.Generator().manual_seed(7)
+    pred = {"image": torch.randn(4, 3, 2, 2, generator=gen), "dense": torch.randn(4, 5, generator=gen)}
+    target = {k: torch.randn(v.shape, generator=gen) for k, v in pred.items()}
+    got = L.reconstruction_losses(pred, target)
+    for key in pred:
+        per_sample = L.unit_normal_nll(pred[key], target[key], pred[key].dim() - 1)
+        torch.testing.assert_close(got[key], per_sample.mean())
+    with pytest.raises(ValueError, match="'dense'"):
+        L.reconstruction_losses({"dense": pred["dense"]}, {"dense": target["dense"][:, :2]})
+
+
 def test_actor_objectives_and_critic_loss():
     gen = torch.Generator().manual_seed(6)
     returns = torch.randn(4, 5, generator=gen, requires_grad=True)

@@ -25,7 +25,7 @@ def test_gru_cell_matches_the_official_formula():
 
 
 def test_encoder_cnn_sizes_and_preprocessing():
-    assert [conv_output_size(s) for s in (64,)] == [2]
+    assert conv_output_size(64) == 2
     encoder = MultiEncoder({"image": (64, 64, 3), "dense": (7,)}, cnn_depth=48, mlp_units=400,
                            mlp_layers=4)
     assert encoder.embed_dim == 2 * 2 * 384 + 400
@@ -39,6 +39,10 @@ def test_encoder_cnn_sizes_and_preprocessing():
     assert sizes == [31, 14, 6, 2]
     out = encoder({"image": x, "dense": torch.zeros(1, 7)})
     assert out.shape == (1, encoder.embed_dim)
+    inputs = encoder.preprocess({"image": torch.full((1, 64, 64, 3), 255, dtype=torch.uint8),
+                                 "dense": torch.zeros(1, 7)})
+    assert inputs["image"].shape == (1, 3, 64, 64)
+    torch.testing.assert_close(inputs["image"], torch.full((1, 3, 64, 64), 0.5))
 
 
 def test_decoder_upsamples_1_5_13_30_64_and_returns_hwc():
@@ -52,7 +56,7 @@ def test_decoder_upsamples_1_5_13_30_64_and_returns_hwc():
             sizes.append(h.shape[-1])
     assert sizes == [5, 13, 30, 64]
     out = decoder(torch.zeros(6, 20))
-    assert out["image"].shape == (6, 64, 64, 3) and out["dense"].shape == (6, 7)
+    assert out["image"].shape == (6, 3, 64, 64) and out["dense"].shape == (6, 7)
 
 
 def test_unsupported_observation_shapes_are_rejected():

@@ -2,7 +2,8 @@
 
 Images: Linear(features → 32·d) → 1×1 map → ConvTranspose2d kernels 5, 5, 6, 6, stride 2, depths
 4d, 2d, d, C with ELU between (1 → 5 → 13 → 30 → 64), split back into the image keys. Predictions are
-the means of unit-variance Normals in the preprocessed space [−0.5, 0.5], returned HWC. Vectors: an
+the means of unit-variance Normals in the preprocessed space [−0.5, 0.5], in NCHW layout like the
+encoder's preprocessed inputs (the world model's ``decode`` returns HWC). Vectors: an
 ELU MLP trunk shared by all vector keys and one linear output layer per key.
 """
 
@@ -26,7 +27,7 @@ def deconv_output_size() -> int:
 
 
 class MultiDecoder(nn.Module):
-    """Decodes features ``[N, feature_dim]`` into a dict of per-key means ``[N, ...]``."""
+    """Decodes features ``[N, feature_dim]`` into per-key means (images ``[N, C, H, W]``)."""
 
     def __init__(
         self,
@@ -70,9 +71,9 @@ class MultiDecoder(nn.Module):
         out: dict[str, torch.Tensor] = {}
         if self.cnn is not None:
             x = self.cnn_in(features).unsqueeze(-1).unsqueeze(-1)
-            image_NHWC = self.cnn(x).permute(0, 2, 3, 1)
+            image_NCHW = self.cnn(x)
             sizes = [self.shapes[k][2] for k in self.image_keys]
-            for key, part in zip(self.image_keys, image_NHWC.split(sizes, dim=-1), strict=True):
+            for key, part in zip(self.image_keys, image_NCHW.split(sizes, dim=1), strict=True):
                 out[key] = part
         if self.mlp is not None:
             trunk = self.mlp(features)

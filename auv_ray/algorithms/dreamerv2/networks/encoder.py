@@ -1,7 +1,8 @@
 """Multi-modal observation encoder (official ``common/nets.py::Encoder``).
 
-Image keys (3-D, HWC as the environment gives them, values in [0, 255]) are concatenated along
-channels, mapped to [−0.5, 0.5] (``x/255 − 0.5``) and passed through 4 × Conv2d(kernel 4,
+Image keys (3-D, HWC as the environment gives them, values in [0, 255]) are mapped to [−0.5, 0.5]
+(``x/255 − 0.5``) in CHW layout (:meth:`MultiEncoder.preprocess`), concatenated along channels and
+passed through 4 × Conv2d(kernel 4,
 stride 2, 'valid') + ELU with depths d, 2d, 4d, 8d (64 → 31 → 14 → 6 → 2). Vector keys (1-D) are
 concatenated and passed through an ELU MLP. The embedding is concat(CNN features, MLP features).
 """
@@ -36,9 +37,12 @@ def split_keys(shapes: dict[str, tuple[int, ...]]) -> tuple[list[str], list[str]
     return image_keys, vector_keys
 
 
-def preprocess_image(image: torch.Tensor) -> torch.Tensor:
-    """Pixel values in [0, 255] (uint8 or float) → float in [−0.5, 0.5]."""
-    return image.to(torch.float32) / 255.0 - 0.5
+def preprocess_image(image_NHWC: torch.Tensor) -> torch.Tensor:
+    """Pixel values in [0, 255] (uint8 or float), HWC → a new float tensor NCHW in [−0.5, 0.5]."""
+    image_NCHW = image_NHWC.permute(0, 3, 1, 2).to(
+        torch.float32, memory_format=torch.contiguous_format, copy=True
+    )
+    return image_NCHW.div_(255.0).sub_(0.5)
 
 
 def conv_output_size(size: int) -> int:
@@ -78,12 +82,26 @@ class MultiEncoder(nn.Module):
             self.mlp = MLP(vector_dim, mlp_units, mlp_layers)
             self.embed_dim += self.mlp.out_dim
 
-    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+    def preprocess(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Raw ``[N, ...]`` observations → network inputs: images float NCHW in [−0.5, 0.5],
+        vectors float. These are also the decoder's targets."""
+        return {
+            key: preprocess_image(value) if key in self.image_keys else value.to(torch.float32)
+            for key, value in obs.items()
+        }
+
+    def encode(self, inputs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Embedding ``[N, embed_dim]`` of preprocessed inputs."""
         parts = []
         if self.cnn is not None:
-            image_NHWC = torch.cat([preprocess_image(obs[k]) for k in self.image_keys], dim=-1)
-            parts.append(self.cnn(image_NHWC.permute(0, 3, 1, 2)).flatten(1))
+            images = [inputs[k] for k in self.image_keys]
+            image_NCHW = torch.cat(images, dim=1) if len(images) > 1 else images[0]
+            parts.append(self.cnn(image_NCHW).flatten(1))
         if self.mlp is not None:
-            vector = torch.cat([obs[k].to(torch.float32) for k in self.vector_keys], dim=-1)
-            parts.append(self.mlp(vector))
+            vectors = [inputs[k] for k in self.vector_keys]
+            parts.append(self.mlp(torch.cat(vectors, dim=-1) if len(vectors) > 1 else vectors[0]))
         return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Embedding ``[N, embed_dim]`` of raw observations (images HWC)."""
+        return self.encode(self.preprocess(obs))
