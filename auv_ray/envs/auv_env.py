@@ -215,6 +215,11 @@ class AUVEnv(gym.Env):
         """Advance 1 s: move obstacles, step the vessel, sense, reward, check the episode end."""
         if self._scenario is None:
             raise RuntimeError("AUVEnv.step() called before reset()")
+        if self._step_count >= self.config["max_episode_steps"]:
+            raise RuntimeError(
+                f"AUVEnv.step() called after the episode was truncated at max_episode_steps "
+                f"= {self.config['max_episode_steps']}; call reset()"
+            )
         next_state = dynamics.step_with_action(self._state, action)  # raises on a NaN action
         self._trail_m[self._step_count] = self._state[:2]
         self._time_s += dynamics.STEP_S  # obstacles move first: they are placed at the new time

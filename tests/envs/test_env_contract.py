@@ -233,6 +233,10 @@ def test_truncation_at_max_episode_steps():
     env.reset(seed=0)
     flags = [env.step(np.zeros(2, dtype=np.float32))[3] for _ in range(5)]
     assert flags == [False] * 4 + [True]
+    with pytest.raises(RuntimeError, match="max_episode_steps"):
+        env.step(np.zeros(2, dtype=np.float32))
+    env.reset()
+    assert not env.step(np.zeros(2, dtype=np.float32))[3]
 
 
 def test_truncation_when_the_return_falls_below_the_minimum():
