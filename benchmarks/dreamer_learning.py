@@ -1,0 +1,209 @@
+"""DreamerV2 learning curves on Pendulum-v1 (vector obs) and auv_ray/PathFollowing-v0 (dense obs).
+
+Trains ``DreamerV2`` (embedded local Ray, no remote EnvRunners) and every ``--eval-every`` env
+steps runs ``--eval-episodes`` greedy episodes with the trained RLModule (stateful inference,
+actor mode), then appends a row to ``<out>/<task>.csv`` and redraws ``<out>/<task>.png``::
+
+    python benchmarks/dreamer_learning.py --task pendulum --out results/learning --max-minutes 60
+
+Printed per evaluation: env steps (prefill included), wall time, evaluation mean return, success
+rate (PathFollowing: goal reached without collision) and the world-model loss. At the end it
+prints after how many env steps the target was first passed (Pendulum: mean return > −400;
+PathFollowing: success rate >= 90 %), or where the curve stands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import logging
+import math
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import ray  # noqa: E402
+import torch  # noqa: E402
+from ray.rllib.core import DEFAULT_MODULE_ID  # noqa: E402
+from ray.rllib.core.columns import Columns  # noqa: E402
+from ray.tune import register_env  # noqa: E402
+
+from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
+
+PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
+DENSE_ONLY = {"observation": {"image": False}}
+
+#: Per task: env id, env config, DreamerV2 training settings, target (metric, threshold).
+TASKS = {
+    "pendulum": {
+        "env": "Pendulum-v1",
+        "env_config": {},
+        # DMC-proprio style (facts §1.13): identity rewards (Pendulum's −16..0 would saturate
+        # under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, update every 5 steps.
+        "training": {"reward_transform": "identity", "actor_entropy": 1e-4,
+                     "world_model_lr": 3e-4, "actor_lr": 8e-5, "critic_lr": 8e-5,
+                     "prefill_steps": 1000},
+        "target": ("eval_return_mean", -400.0),
+    },
+    "path_following": {
+        "env": PATH_FOLLOWING,
+        "env_config": DENSE_ONLY,
+        "training": {"reward_transform": "tanh", "actor_entropy": 1e-4,
+                     "world_model_lr": 3e-4, "actor_lr": 8e-5, "critic_lr": 8e-5,
+                     "gamma": 0.995, "prefill_steps": 5000},
+        "target": ("eval_success_rate", 0.9),
+    },
+}
+
+COLUMNS = ("env_steps", "wall_s", "updates", "eval_return_mean", "eval_success_rate",
+           "train_return_mean", "wm_loss", "actor_entropy")
+
+
+def _make_path_following(env_config):
+    import auv_ray.envs  # noqa: F401  (registers the auv_ray/* ids)
+
+    return gym.make(PATH_FOLLOWING, config=dict(env_config))
+
+
+def build_config(task: dict, args) -> DreamerV2Config:
+    training = {"model_size": args.size, "batch_size_B": args.batch_size,
+                "batch_length_L": args.batch_length, "horizon_H": 15,
+                "train_every": args.train_every, **task["training"]}
+    return (
+        DreamerV2Config()
+        .environment(task["env"], env_config=task["env_config"])
+        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=10)
+        .training(**training)
+        .reporting(min_sample_timesteps_per_iteration=args.eval_every)
+        .debugging(seed=args.seed)
+    )
+
+
+def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, float]:
+    """Greedy stateful rollouts: (mean return, success rate)."""
+    returns, successes = [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        state = {name: v.unsqueeze(0) for name, v in module.get_initial_state().items()}
+        is_first, done, total, info = torch.ones(1), False, 0.0, {}
+        while not done:
+            if isinstance(obs, dict):
+                batch_obs = {name: torch.as_tensor(v).unsqueeze(0) for name, v in obs.items()}
+            else:
+                batch_obs = torch.as_tensor(obs).unsqueeze(0)
+            out = module.forward_inference(
+                {Columns.OBS: batch_obs, Columns.STATE_IN: state, "is_first": is_first}
+            )
+            action = out[Columns.ACTIONS][0].numpy()
+            low, high = env.action_space.low, env.action_space.high
+            env_action = low + (action + 1.0) * 0.5 * (high - low)  # RLlib's unsquash
+            obs, reward, terminated, truncated, info = env.step(env_action)
+            state, is_first = out[Columns.STATE_OUT], torch.zeros(1)
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+        successes.append(bool(info.get("reached_goal", False)) and not info.get("collision", False))
+    return float(np.mean(returns)), float(np.mean(successes))
+
+
+def plot(rows: list[dict], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = [r["env_steps"] for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    axes[0].plot(steps, [r["eval_return_mean"] for r in rows], "o-", label="eval (greedy)")
+    axes[0].plot(steps, [r["train_return_mean"] for r in rows], ".-", alpha=0.6, label="train")
+    axes[0].set_xlabel("env steps")
+    axes[0].set_ylabel("mean return")
+    axes[0].legend()
+    axes[1].plot(steps, [r["eval_success_rate"] for r in rows], "o-")
+    axes[1].set_xlabel("env steps")
+    axes[1].set_ylabel("success rate")
+    axes[1].set_ylim(-0.05, 1.05)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", choices=sorted(TASKS), required=True)
+    parser.add_argument("--out", type=Path, default=Path("results/dreamer_learning"))
+    parser.add_argument("--size", default="small", choices=("nano", "small", "thesis"))
+    parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument("--batch-length", type=int, default=50)
+    parser.add_argument("--train-every", type=int, default=5)
+    parser.add_argument("--eval-every", type=int, default=1000, help="env steps between evaluations")
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--max-env-steps", type=int, default=100_000)
+    parser.add_argument("--max-minutes", type=float, default=60.0)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    torch.set_num_threads(1)
+
+    task = TASKS[args.task]
+    args.out.mkdir(parents=True, exist_ok=True)
+    csv_path, png_path = args.out / f"{args.task}.csv", args.out / f"{args.task}.png"
+    ray.init(num_cpus=2, include_dashboard=False)
+    register_env(PATH_FOLLOWING, _make_path_following)
+    algo = build_config(task, args).build_algo()
+    eval_env = (_make_path_following(task["env_config"]) if task["env"] == PATH_FOLLOWING
+                else gym.make(task["env"]))
+    metric, threshold = task["target"]
+    rows, first_pass, start = [], None, time.time()
+    title = f"DreamerV2 {args.size} on {task['env']} (B={args.batch_size}, L={args.batch_length})"
+    try:
+        while True:
+            result = algo.train()
+            env_steps = int(result["num_env_steps_total"])
+            eval_return, success = evaluate(algo.get_module(DEFAULT_MODULE_ID), eval_env,
+                                            args.eval_episodes, seed=10_000)
+            learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
+            row = {
+                "env_steps": env_steps,
+                "wall_s": round(time.time() - start, 1),
+                "updates": int(result["num_updates_lifetime"]),
+                "eval_return_mean": eval_return,
+                "eval_success_rate": success,
+                "train_return_mean": float(result["env_runners"].get("episode_return_mean", math.nan)),
+                "wm_loss": float(learner.get("wm/loss", math.nan)),
+                "actor_entropy": float(learner.get("actor/entropy", math.nan)),
+            }
+            rows.append(row)
+            print(" ".join(f"{k}={row[k]:.4g}" if isinstance(row[k], float) else f"{k}={row[k]}"
+                           for k in COLUMNS), flush=True)
+            with csv_path.open("w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=COLUMNS)
+                writer.writeheader()
+                writer.writerows(rows)
+            plot(rows, png_path, title)
+            if first_pass is None and row[metric] >= threshold:
+                first_pass = env_steps
+                print(f"TARGET {metric} >= {threshold} first passed at {env_steps} env steps",
+                      flush=True)
+            if env_steps >= args.max_env_steps or time.time() - start > 60 * args.max_minutes:
+                break
+    finally:
+        algo.stop()
+        ray.shutdown()
+    best = max(r[metric] for r in rows)
+    status = (f"first passed at {first_pass} env steps" if first_pass is not None
+              else f"not reached; best {best:.3g}, last {rows[-1][metric]:.3g}")
+    print(f"SUMMARY {args.task}: {metric} >= {threshold}: {status} "
+          f"({rows[-1]['env_steps']} env steps, {rows[-1]['wall_s']:.0f} s)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
