@@ -38,12 +38,9 @@ def test_register_rllib_envs_fills_tune_registry_without_starting_ray():
     assert isinstance(env, AUVEnv) and env.scenario_name == "head_on"
 
 
-def test_creator_takes_an_env_context_and_seeds_nothing():
-    from ray.rllib.env.env_context import EnvContext
-
-    context = EnvContext(
-        {"observation": {"lidar": True}, "render_mode": "rgb_array"}, worker_index=3
-    )
+def test_creator_takes_a_config_dict_and_seeds_nothing():
+    # RLlib's EnvContext is a dict subclass; the slow test below passes a real one through RLlib.
+    context = {"observation": {"lidar": True}, "render_mode": "rgb_array"}
     env = create_env("auv_ray/MovingObstacles-v0", context)
     assert env.render_mode == "rgb_array"
     assert set(env.observation_space.spaces) == {"dense", "image", "lidar"}
