@@ -98,8 +98,9 @@ class PygameKeys:
     """Key states from the pygame window's keyboard (held keys are read every step)."""
 
     def __init__(self):
-        import pygame
+        from auv_ray.envs._pygame import import_pygame
 
+        pygame = import_pygame()
         self._pygame = pygame
         self._codes = {key: pygame.key.key_code(key) for key in PLAY_KEYS}
 
@@ -158,7 +159,7 @@ class PlayWindow:
         self._pygame.display.quit()
 
 
-def hud_lines(step: int, action: np.ndarray, reward: float, episode_return: float, info: dict, recording: bool) -> list[str]:
+def hud_lines(step: int, action: np.ndarray, reward: float, episode_return: float, info: dict, saving: bool) -> list[str]:
     """The panel text: keys, action, reward terms live, episode numbers."""
     lines = list(KEY_HELP) + ["", f"step {step}", f"action thrust {action[0]:+.0f} turn {action[1]:+.0f}"]
     lines.append(f"reward {reward:+.3f}")
@@ -171,7 +172,7 @@ def hud_lines(step: int, action: np.ndarray, reward: float, episode_return: floa
         lines.append("COLLISION")
     if info.get("reached_goal"):
         lines.append("GOAL REACHED")
-    lines.append("recording" if recording else "not recording")
+    lines.append("recording to file" if saving else "not saving (no --record)")
     return lines
 
 
@@ -187,11 +188,13 @@ def play(
     window: PlayWindow | None = None,
     max_episodes: int | None = None,
     label: str = "human",
+    saving: bool = True,
 ) -> list[EpisodeRecording]:
     """Run episodes driven by ``keys`` until quit; returns one recording per episode played.
 
     ``env`` must be an ``auv_ray`` env (a ``gym.make`` result is fine). A window, if given, shows
-    the env's ``render()`` frame (``render_mode="rgb_array"``) and the live panel.
+    the env's ``render()`` frame (``render_mode="rgb_array"``) and the live panel, which says
+    whether the episodes will be saved (``saving``).
     """
     probe = EnvProbe(env)
     recordings: list[EpisodeRecording] = []
@@ -216,7 +219,7 @@ def play(
             episode_return += float(reward)
             step += 1
             if window is not None:
-                window.show(env.render(), hud_lines(step, action, float(reward), episode_return, info, True))
+                window.show(env.render(), hud_lines(step, action, float(reward), episode_return, info, saving))
         if step > 0:
             recordings.append(recorder.finish(terminated, truncated, meta={"episode_index": episode}))
             logger.info("episode %d: %d steps, return %.1f", episode, step, episode_return)
@@ -253,7 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     if os.environ.get("SDL_VIDEODRIVER") == "dummy":
         logger.warning("SDL_VIDEODRIVER=dummy: no window will appear and the keyboard is not read")
     try:
-        recordings = play(env, PygameKeys(), seed=args.seed, window=window, max_episodes=args.episodes)
+        recordings = play(
+            env, PygameKeys(), seed=args.seed, window=window, max_episodes=args.episodes, saving=args.record is not None
+        )
     finally:
         window.close()
         env.close()

@@ -282,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("recordings", nargs="*", help="recording .npz files or folders (default: the shipped recordings)")
     parser.add_argument("--preset", default=None, help="reward preset to evaluate (default: each recording's own parameters)")
-    parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE", help="override one reward parameter (repeatable)")
+    parser.add_argument("--set", dest="assignments", action="extend", nargs="+", default=[], metavar="KEY=VALUE", help="override reward parameters, e.g. --set gamma_x=0.2 lambda_=0.6")
     parser.add_argument("--out", default="outputs/reward_tuning", help="output folder")
     parser.add_argument("--approx-rel-tol", type=float, default=0.5, help="relative tolerance of R(circle) ≈ R(still)")
     return parser
