@@ -37,8 +37,12 @@ def _median_ms(samples_s: list[float]) -> float:
     return 1e3 * statistics.median(samples_s)
 
 
-def time_env(env_id: str, n_steps: int, n_resets: int, seed: int = 0) -> dict[str, float]:
-    """Median reset and step times [ms] with a steady full-thrust, gently turning policy."""
+def time_env(env_id: str, n_steps: int, n_resets: int, seed: int = 0) -> dict:
+    """Median reset and step times [ms]; steps follow the path at full thrust, as an agent would.
+
+    The policy steers onto the look-ahead point (dense feature 4 = heading error / pi) with a
+    little seeded noise, which keeps the vessel among the obstacles along the path.
+    """
     env = gym.make(env_id)
     resets, steps, scenes = [], [], []
     env.reset(seed=seed)
@@ -46,50 +50,63 @@ def time_env(env_id: str, n_steps: int, n_resets: int, seed: int = 0) -> dict[st
         t0 = time.perf_counter()
         env.reset(seed=seed + k)
         resets.append(time.perf_counter() - t0)
-    env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     action = np.array([1.0, 0.0], dtype=np.float32)
-    episode_steps = 0
     while len(steps) < n_steps:
-        action[1] = np.clip(action[1] + rng.normal(0.0, 0.2), -1.0, 1.0)
+        steer = 3.0 * np.pi * float(obs["dense"][4]) + rng.normal(0.0, 0.3)
+        action[1] = np.clip(steer, -1.0, 1.0)
         t0 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(action)
+        obs, _, terminated, truncated, _ = env.step(action)
         steps.append(time.perf_counter() - t0)
-        episode_steps += 1
-        if episode_steps % 25 == 0:
+        if len(steps) % 25 == 0:
             scenes.append(env.unwrapped._scene)
         if terminated or truncated:
-            env.reset(seed=seed + len(steps))
-            episode_steps = 0
+            obs, _ = env.reset(seed=seed + len(steps))
     env.close()
     return {"reset_ms": _median_ms(resets), "step_ms": _median_ms(steps), "scenes": scenes}
 
 
-def time_rangefinder(scenes, repeats: int = 20, oracle_scenes: int = 8) -> dict[str, float]:
-    """Median per-scene time of the rangefinder and of the shapely oracle on the same scenes."""
+def obstacles_in_range(scene, range_m: float = 150.0) -> int:
+    """Circles and hull vertices' vessels within ``range_m`` of the own vessel (for the table)."""
+    p = np.asarray(scene.position_m)
+    circles = np.hypot(*(scene.circle_centers_m - p).T) - scene.circle_radii_m <= range_m
+    hulls = np.asarray(scene.vessel_hulls_m)
+    vessels = (np.hypot(*(hulls - p).transpose(2, 0, 1)) <= range_m).any(axis=1)
+    return int(circles.sum() + vessels.sum())
+
+
+def time_rangefinder(scenes, repeats: int = 20, oracle_scenes: int = 12) -> dict[str, float]:
+    """Median per-scene time of the rangefinder, and its speed-up over the shapely oracle.
+
+    The speed-up is the median over scenes of oracle time / rangefinder time, each pair timed
+    back to back on the same scene so that load changes on a shared machine cancel.
+    """
     rf = Rangefinder()
-    fast = []
-    for scene in scenes:
+
+    def fast_s(scene) -> float:
         t0 = time.perf_counter()
         for _ in range(repeats):
             rf.measure(scene)
-        fast.append((time.perf_counter() - t0) / repeats)
-    picked = list(range(0, len(scenes), max(1, len(scenes) // oracle_scenes)))[:oracle_scenes]
-    slow, max_err_m = [], 0.0
-    for scene in (scenes[i] for i in picked):
+        return (time.perf_counter() - t0) / repeats
+
+    fast = [fast_s(scene) for scene in scenes]
+    picked = [scenes[i] for i in np.linspace(0, len(scenes) - 1, oracle_scenes).astype(int)]
+    slow, ratios, max_err_m = [], [], 0.0
+    for scene in picked:
+        before = fast_s(scene)
         t0 = time.perf_counter()
-        reference = oracle_measure(scene, rf.n_rays, rf.range_m, circles="shapely")
+        oracle_measure(scene, rf.n_rays, rf.range_m, circles="shapely")
         slow.append(time.perf_counter() - t0)
+        ratios.append(slow[-1] / (0.5 * (before + fast_s(scene))))
         exact = oracle_measure(scene, rf.n_rays, rf.range_m, circles="analytic")
-        max_err_m = max(
-            max_err_m, float(np.abs(rf.measure(scene).distances_m - exact.distances_m).max())
-        )
-        del reference
-    fast_picked = [fast[i] for i in picked]
+        error_m = np.abs(rf.measure(scene).distances_m - exact.distances_m).max()
+        max_err_m = max(max_err_m, float(error_m))
     return {
+        "in_range": statistics.median(obstacles_in_range(s) for s in scenes),
         "rangefinder_ms": _median_ms(fast),
         "oracle_ms": _median_ms(slow),
-        "speedup": statistics.median(s / f for s, f in zip(slow, fast_picked, strict=True)),
+        "speedup": statistics.median(ratios),
         "max_error_m": max_err_m,
     }
 
@@ -122,14 +139,15 @@ def main() -> None:
         rows.append((env_id, env_times, rf_times))
 
     print(
-        "| Env | step median [ms] | reset median [ms] | rangefinder [ms] | shapely oracle [ms] "
-        "| oracle / rangefinder | max error vs exact [m] |"
+        "| Env | step median [ms] | reset median [ms] | obstacles in range (median) "
+        "| rangefinder [ms] | shapely oracle [ms] | oracle / rangefinder | max error vs exact [m] |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for env_id, e, r in rows:
         print(
-            f"| {env_id} | {e['step_ms']:.3f} | {e['reset_ms']:.2f} | {r['rangefinder_ms']:.3f} "
-            f"| {r['oracle_ms']:.1f} | {r['speedup']:.0f}x | {r['max_error_m']:.1e} |"
+            f"| {env_id} | {e['step_ms']:.3f} | {e['reset_ms']:.2f} | {r['in_range']:.0f} "
+            f"| {r['rangefinder_ms']:.3f} | {r['oracle_ms']:.1f} | {r['speedup']:.0f}x "
+            f"| {r['max_error_m']:.1e} |"
         )
     mo = rows[0]
     print()

@@ -83,52 +83,56 @@ class Rangefinder:
         dirs_R_2 = self.ray_directions_ned(heading_rad)
         centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
         radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
-        n_circles = radii.shape[0]
-        candidates = []  # (ray index [P], distance [P], obstacle index [P]) per obstacle kind
-
-        circle_ids = _circles_in_range(centers, radii, position_m, self.range_m)
-        if circle_ids.size:
-            rel_C_2, radii_C = centers[circle_ids] - position_m, radii[circle_ids]
-            ray_P, obs_P = self._candidate_pairs(rel_C_2, radii_C, heading_rad)
-            t_P = _ray_circle_distances(dirs_R_2[ray_P], rel_C_2[obs_P], radii_C[obs_P])
-            candidates.append((ray_P, t_P, circle_ids[obs_P]))
-
         hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
-        vessel_ids = _polygons_in_range(hulls, position_m, self.range_m)
-        if vessel_ids.size:
-            rel_V_K_2 = hulls[vessel_ids] - position_m
-            center_V_2, radius_V = _enclosing_circles(rel_V_K_2)
-            ray_P, obs_P = self._candidate_pairs(center_V_2, radius_V, heading_rad)
-            # the sensor can only be inside a hull whose enclosing circle holds it
-            inside_V = (center_V_2**2).sum(axis=1) <= radius_V**2
-            if inside_V.any():
-                inside_V[inside_V] = _origin_inside(rel_V_K_2[inside_V])
-            t_P = _ray_polygon_distances(
-                dirs_R_2[ray_P],
-                rel_V_K_2[obs_P],
-                np.roll(rel_V_K_2, -1, axis=1)[obs_P],
-                inside_V[obs_P],
-            )
-            candidates.append((ray_P, t_P, vessel_ids[obs_P] + n_circles))
-
+        if hulls.ndim != 3:  # no vessels may come as an empty array of any shape
+            hulls = hulls.reshape(0, 1, 2)
+        n_circles = radii.shape[0]
         best_m = np.full(self.n_rays, self.range_m)
         best_index = np.full(self.n_rays, -1, dtype=np.int64)
-        if candidates:
-            ray_P, t_P, obstacle_P = (
-                np.concatenate(parts) for parts in zip(*candidates, strict=True)
-            )
-            _take_closest(best_m, best_index, ray_P, t_P, obstacle_P)
-
         radial_mps = np.zeros(self.n_rays)
         lateral_mps = np.zeros(self.n_rays)
-        vessel_hit = best_index >= n_circles
-        if vessel_hit.any():
-            v_H_2 = np.asarray(scene.vessel_velocities_mps, dtype=float)[
-                best_index[vessel_hit] - n_circles
-            ]
-            d_H_2 = dirs_R_2[vessel_hit]
-            radial_mps[vessel_hit] = -(d_H_2[:, 0] * v_H_2[:, 0] + d_H_2[:, 1] * v_H_2[:, 1])
-            lateral_mps[vessel_hit] = -d_H_2[:, 1] * v_H_2[:, 0] + d_H_2[:, 0] * v_H_2[:, 1]
+
+        circle_ids = _circles_in_range(centers, radii, position_m, self.range_m)
+        vessel_ids = _polygons_in_range(hulls, position_m, self.range_m)
+        n_c, n_v = circle_ids.shape[0], vessel_ids.shape[0]
+        if n_c + n_v:
+            # one angular-window pass over the enclosing circles of both kinds, circles first
+            rel_C_2, radii_C = centers[circle_ids] - position_m, radii[circle_ids]
+            rel_V_K_2 = hulls[vessel_ids] - position_m
+            center_V_2, radius_V = _enclosing_circles(rel_V_K_2)
+            ray_P, obs_P = self._candidate_pairs(
+                np.concatenate((rel_C_2, center_V_2)),
+                np.concatenate((radii_C, radius_V)),
+                heading_rad,
+            )
+            split = int(np.searchsorted(obs_P, n_c))  # pairs are grouped by obstacle
+            t_P = np.empty(ray_P.shape[0])
+            if split:
+                c_P = obs_P[:split]
+                t_P[:split] = _ray_circle_distances(
+                    dirs_R_2[ray_P[:split]], rel_C_2[c_P], radii_C[c_P]
+                )
+            if n_v:
+                # the sensor can only be inside a hull whose enclosing circle holds it
+                inside_V = (center_V_2**2).sum(axis=1) <= radius_V**2
+                if inside_V.any():
+                    inside_V[inside_V] = _origin_inside(rel_V_K_2[inside_V])
+                v_P = obs_P[split:] - n_c
+                next_V_K_2 = np.concatenate((rel_V_K_2[:, 1:], rel_V_K_2[:, :1]), axis=1)
+                t_P[split:] = _ray_polygon_distances(
+                    dirs_R_2[ray_P[split:]], rel_V_K_2[v_P], next_V_K_2[v_P], inside_V[v_P]
+                )
+            obstacle_O = np.concatenate((circle_ids, vessel_ids + n_circles))
+            _take_closest(best_m, best_index, ray_P, t_P, obstacle_O[obs_P])
+
+            vessel_hit = best_index >= n_circles
+            if vessel_hit.any():
+                v_H_2 = np.asarray(scene.vessel_velocities_mps, dtype=float)[
+                    best_index[vessel_hit] - n_circles
+                ]
+                d_H_2 = dirs_R_2[vessel_hit]
+                radial_mps[vessel_hit] = -(d_H_2[:, 0] * v_H_2[:, 0] + d_H_2[:, 1] * v_H_2[:, 1])
+                lateral_mps[vessel_hit] = -d_H_2[:, 1] * v_H_2[:, 0] + d_H_2[:, 0] * v_H_2[:, 1]
         return RangefinderReading(
             distances_m=best_m,
             radial_speed_mps=radial_mps,
