@@ -257,3 +257,31 @@ def test_eq_3_16_ordering_on_scripted_trajectories(preset, ordering):
     """R(backwards) < R(circle) ~ R(still) < 0 < R(progress) < R(success) (thesis eq. 3.16)."""
     returns = _class_returns(preset)
     assert _ORDERINGS[ordering](returns), {k: round(v, 1) for k, v in returns.items()}
+
+
+def test_radial_speed_reaches_the_reward_in_the_env():
+    """HeadOn: the oncoming vessel's v_y is measured and raises the colav penalty (gym-auv: 0)."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    import auv_ray.envs  # noqa: F401  (registers the ids)
+
+    env = gym.make("auv_ray/HeadOn-v0", config={"observation": {"image": False}})
+    env.reset(seed=3)
+    params = reward_params(DEFAULT_REWARD_PRESET)
+    for _ in range(60):
+        _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0], dtype=np.float32))
+        assert not (terminated or truncated)
+        reading = env.unwrapped._reading
+        if reading.radial_speed_mps.max() > 0.0:
+            break
+    else:
+        pytest.fail("the oncoming vessel never showed a positive radial speed")
+    velocity = np.zeros(2)  # the colav term does not depend on the own velocity
+    without_vy = dataclasses.replace(reading, radial_speed_mps=np.zeros_like(reading.distances_m))
+    assert info["reward_terms"]["colav"] < _reward(params, velocity, without_vy)[0]["colav"]
+    assert info["reward_terms"]["colav"] == pytest.approx(
+        _reward(params, velocity, reading)[0]["colav"]
+    )
+    env.close()
