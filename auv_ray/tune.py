@@ -139,7 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from auv_ray.experiments.tracking import prepare_wandb_environment
 
-    prepare_wandb_environment(args.wandb, plan.storage_path)
+    prepare_wandb_environment(args.wandb)
     runner.configure_tune_output()
     _forward_sigterm_to_tune()
     try:
@@ -184,7 +184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     for o in outcomes:
         print(
-            f"{o.algorithm}: {o.num_terminated}/{o.num_trials} trials finished, results in {o.path}"
+            f"{o.algorithm}: {o.num_finished}/{o.num_trials} trials finished, results in {o.path}"
         )
     return 1 if any(o.num_errors for o in outcomes) else 0
 

@@ -47,12 +47,12 @@ class ExperimentOutcome:
     algorithm: str
     path: str
     num_trials: int
-    num_terminated: int
-    num_errors: int
+    num_finished: int  # reached a stop criterion
+    num_errors: int  # failed more than max_failures times
 
     @property
     def interrupted(self) -> bool:
-        return self.num_terminated + self.num_errors < self.num_trials
+        return self.num_finished + self.num_errors < self.num_trials
 
 
 def algorithm_module(algorithm: str) -> ModuleType:
@@ -209,18 +209,22 @@ def run_experiment(
             run_config=_run_config(plan, exp, wandb_mode),
         )
     grid = tuner.fit()
+    # A trial that met its stop criterion has ``done`` in its last result; after Ctrl-C Tune
+    # reports the stopped trials as terminated too, so the status alone cannot tell.
+    results = list(grid)
     return ExperimentOutcome(
         algorithm=exp.algorithm,
         path=path,
-        num_trials=len(grid),
-        num_terminated=grid.num_terminated,
-        num_errors=grid.num_errors,
+        num_trials=len(results),
+        num_finished=sum(1 for r in results if r.error is None and (r.metrics or {}).get("done")),
+        num_errors=sum(1 for r in results if r.error is not None),
     )
 
 
 def evaluate_experiment(plan: SweepPlan, exp: ExperimentPlan) -> list[Path]:
     """Evaluate every trial's best checkpoint (``evaluation_episodes`` seeded episodes each) into
-    ``<experiment>/evaluation/<trial>/``; returns the report folders."""
+    ``<experiment>/evaluation/<trial>/``; returns the report folders. Trials that already have a
+    report (a resumed, finished sweep) are not evaluated again."""
     from auv_ray.evaluation.checkpoints import find_checkpoints
     from auv_ray.evaluation.evaluator import evaluate_checkpoint
 
@@ -230,6 +234,8 @@ def evaluate_experiment(plan: SweepPlan, exp: ExperimentPlan) -> list[Path]:
     reports = []
     for info in find_checkpoints(folder, trials="all"):
         out = folder / "evaluation" / info.trial
+        if (out / "metrics.json").is_file():
+            continue
         evaluate_checkpoint(info, out, episodes=exp.evaluation_episodes, seed=EVALUATION_SEED)
         reports.append(out)
     return reports

@@ -3,14 +3,14 @@
 the trial's resolved config); Weights & Biases on request.
 
 W&B modes: ``disabled`` (default), ``online`` (needs ``WANDB_API_KEY`` or ``wandb login``), and
-``offline``, which needs neither network nor key and writes runs under ``<storage>/wandb`` for a
-later ``wandb sync <storage>/wandb/offline-run-*``.
+``offline``, which needs neither network nor key. Tune's W&B logging actor runs in the trial
+folder, so each trial's run lands in ``<trial>/wandb/offline-run-*`` (or under ``$WANDB_DIR``
+when set), ready for a later ``wandb sync``.
 """
 
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any
 
 WANDB_MODES = ("disabled", "offline", "online")
@@ -18,15 +18,12 @@ WANDB_MODES = ("disabled", "offline", "online")
 WANDB_UPLOAD_TIMEOUT_S = 30
 
 
-def prepare_wandb_environment(mode: str, storage_path: str) -> None:
-    """Set the W&B environment before Ray starts, so the logging actors inherit it."""
+def prepare_wandb_environment(mode: str) -> None:
+    """Set the W&B mode before Ray starts, so the logging actors inherit it."""
     if mode not in WANDB_MODES:
         raise ValueError(f"--wandb must be one of {', '.join(WANDB_MODES)}, got '{mode}'")
     os.environ["WANDB_MODE"] = mode
-    if mode != "disabled" and "://" not in storage_path:
-        wandb_dir = Path(storage_path) / "wandb"
-        wandb_dir.mkdir(parents=True, exist_ok=True)
-        os.environ["WANDB_DIR"] = str(wandb_dir)
+    if mode != "disabled":
         os.environ.setdefault("WANDB_SILENT", "true")
 
 

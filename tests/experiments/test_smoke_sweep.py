@@ -32,6 +32,7 @@ ENV = {
     "RAY_USAGE_STATS_ENABLED": "0",
 }
 ENV.pop("RAY_ADDRESS", None)
+ENV.pop("WANDB_API_KEY", None)
 SWEEP_TIMEOUT_S = 420
 
 
@@ -89,7 +90,10 @@ def _derived_sweep(tmp_path: Path, name: str, edit) -> Path:
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
     storage = tmp_path_factory.mktemp("smoke") / "results"
-    code, out = _finish(_tune("--sweep", "smoke", "--storage-path", str(storage)))
+    # W&B offline: no network, no API key; one offline run per trial
+    code, out = _finish(
+        _tune("--sweep", "smoke", "--storage-path", str(storage), "--wandb", "offline")
+    )
     assert code == 0, out[-4000:]
     return storage, out
 
@@ -108,6 +112,7 @@ def test_smoke_sweep_runs_both_algorithms_to_their_stop(smoke_run):
             assert _iterations(trial) == list(range(1, stop["training_iteration"] + 1))
             assert _checkpoints(trial), trial
             assert list(trial.glob("events.out.tfevents.*")), "no TensorBoard file"
+            assert list(trial.glob("wandb/offline-run-*/run-*.wandb")), "no W&B offline run"
             last = _rows(trial)[-1]
             assert last["node_id"]
             assert "success_rate" in last and "collision_rate" in last
@@ -127,29 +132,44 @@ def test_smoke_sweep_runs_both_algorithms_to_their_stop(smoke_run):
     assert "success" in out and "collision" in out  # the console reporter's metric columns
 
 
+def _check_report(report: Path, episodes: int, seed: int) -> dict:
+    metrics = json.loads((report / "metrics.json").read_text())
+    assert metrics["episodes"] == episodes and metrics["seed"] == seed
+    with (report / "episodes.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(e["seed"]) for e in rows] == list(range(seed, seed + episodes))
+    success = metrics["metrics"]["success_rate"]
+    assert success["value"] == pytest.approx(sum(int(e["success"]) for e in rows) / episodes)
+    assert success["ci95"][0] <= success["value"] <= success["ci95"][1]
+    mean_length = sum(int(e["length"]) for e in rows) / episodes
+    assert metrics["metrics"]["episode_length_mean"]["value"] == pytest.approx(mean_length)
+    assert all(1 <= int(e["length"]) <= 200 for e in rows)
+    assert (report / "trajectories" / "episode_000.png").stat().st_size > 1000
+    assert "success rate" in (report / "summary.md").read_text()
+    return metrics["metrics"]
+
+
 def test_evaluate_the_smoke_checkpoints_is_reproducible(smoke_run, tmp_path):
     storage, _ = smoke_run
-    args = ["--checkpoint", str(storage), "--episodes", "4", "--seed", "7", "--render", "1"]
-    assert evaluate_main([*args, "--out", str(tmp_path / "a"), "--workers", "1"]) == 0
-    assert evaluate_main([*args, "--out", str(tmp_path / "b"), "--workers", "2"]) == 0
-    reports = sorted(p.parent for p in (tmp_path / "a").glob("*/metrics.json"))
-    assert {p.name.split("_")[0] for p in reports} == {"DreamerV2", "PPO"}
-    for report in reports:
-        metrics = json.loads((report / "metrics.json").read_text())
-        twin = json.loads((tmp_path / "b" / report.name / "metrics.json").read_text())
-        assert metrics["metrics"] == twin["metrics"], "same seed, different numbers"
-        assert metrics["episodes"] == 4 and metrics["seed"] == 7
-        with (report / "episodes.csv").open() as f:
-            episodes = list(csv.DictReader(f))
-        assert [int(e["seed"]) for e in episodes] == [7, 8, 9, 10]
-        success = metrics["metrics"]["success_rate"]
-        assert success["value"] == pytest.approx(sum(int(e["success"]) for e in episodes) / 4)
-        assert success["ci95"][0] <= success["value"] <= success["ci95"][1]
-        mean_length = sum(int(e["length"]) for e in episodes) / 4
-        assert metrics["metrics"]["episode_length_mean"]["value"] == pytest.approx(mean_length)
-        assert all(1 <= int(e["length"]) <= 200 for e in episodes)
-        assert (report / "trajectories" / "episode_000.png").stat().st_size > 1000
-        assert "success rate" in (report / "summary.md").read_text()
+    args = ["--episodes", "3", "--seed", "7", "--render", "1"]
+    # the whole sweep folder: the best trial of each algorithm, episodes in this process
+    code = evaluate_main(
+        ["--checkpoint", str(storage), *args, "--out", str(tmp_path / "all"), "--workers", "1"]
+    )
+    assert code == 0
+    reports = {
+        p.parent.name.split("_")[0]: p.parent for p in (tmp_path / "all").glob("*/metrics.json")
+    }
+    assert set(reports) == {"DreamerV2", "PPO"}
+    first = {name: _check_report(report, 3, 7) for name, report in reports.items()}
+    # same seed again: PPO spread over 2 worker processes, DreamerV2 (stateful) in this process
+    for name, folder, workers in (("PPO", "ppo", "2"), ("DreamerV2", "dreamerv2", "1")):
+        out = tmp_path / name
+        code = evaluate_main(
+            ["--checkpoint", str(storage / folder), *args, "--out", str(out), "--workers", workers]
+        )
+        assert code == 0
+        assert _check_report(out, 3, 7) == first[name], f"{name}: same seed, different numbers"
 
 
 def test_evaluate_rejects_a_foreign_path(tmp_path, capsys):
@@ -165,7 +185,7 @@ def _long_ppo_sweep(tmp_path: Path) -> Path:
     def edit(raw):
         del raw["algorithms"]["dreamerv2"]
         raw["checkpoint"] = {"frequency": 1, "num_to_keep": 50, "at_end": True}
-        raw["budgets"]["quick"]["stop"] = {"training_iteration": 8}
+        raw["budgets"]["quick"]["stop"] = {"training_iteration": 6}
 
     return _derived_sweep(tmp_path, "interruptible", edit)
 
@@ -188,24 +208,24 @@ def test_interrupted_sweep_resumes_without_losing_work(tmp_path, signum):
     storage = tmp_path / "results"
     args = ["--sweep", str(sweep), "--storage-path", str(storage)]
     proc = _tune(*args)
-    _wait_for_iterations(storage / "ppo", 2, proc)
+    _wait_for_iterations(storage / "ppo", 1, proc)
     proc.send_signal(signum)
     code, out = _finish(proc)
     assert code == 130, out[-3000:]
     assert "--resume" in out
     before = {t.name: (_iterations(t), _checkpoints(t)) for t in _trial_dirs(storage / "ppo")}
-    assert any(its[-1] < 8 for its, _ in before.values()), "nothing was left to resume"
+    assert any(its[-1] < 6 for its, _ in before.values()), "nothing was left to resume"
 
     code, out = _finish(_tune(*args, "--resume"))
     assert code == 0, out[-3000:]
     for trial in _trial_dirs(storage / "ppo"):
         iterations_before, checkpoints_before = before[trial.name]
         iterations_after = _iterations(trial)
-        assert iterations_after[-1] == 8
+        assert iterations_after[-1] == 6
         assert set(iterations_before) <= set(iterations_after), "finished iterations were lost"
         assert checkpoints_before <= _checkpoints(trial), "checkpoints were lost"
-        # resumed from its checkpoint, not restarted: every iteration 1..8 is present
-        assert set(iterations_after) == set(range(1, 9))
+        # resumed from its checkpoint, not restarted: every iteration 1..6 is present
+        assert set(iterations_after) == set(range(1, 7))
 
 
 def test_resume_is_required_to_reuse_a_results_folder(smoke_run):

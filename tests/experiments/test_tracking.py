@@ -21,9 +21,8 @@ def test_offline_logger_needs_no_key_and_has_a_short_upload_timeout(tmp_path, mo
     monkeypatch.delenv("WANDB_API_KEY", raising=False)
     for name in ("WANDB_MODE", "WANDB_DIR", "WANDB_SILENT"):  # restored after the test
         monkeypatch.setenv(name, "")
-    prepare_wandb_environment("offline", str(tmp_path))
+    prepare_wandb_environment("offline")
     assert os.environ["WANDB_MODE"] == "offline"
-    assert os.environ["WANDB_DIR"] == str(tmp_path / "wandb") and (tmp_path / "wandb").is_dir()
     (callback,) = tune_callbacks("offline", project="auv_ray-smoke", group="ppo")
     assert callback.project == "auv_ray-smoke"
     assert callback._upload_timeout == WANDB_UPLOAD_TIMEOUT_S <= 60
