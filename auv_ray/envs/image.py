@@ -122,7 +122,8 @@ class EgoImageRenderer:
         # gather every point to draw, transform them in one go, then draw piece by piece
         pieces: list[tuple[str, tuple, np.ndarray, float]] = []
 
-        if scene.path_points_m is not self._path_ref:  # fixed for an episode: cache it
+        # the path array is fixed for an episode (never modified in place): cache its thinning
+        if scene.path_points_m is not self._path_ref:
             self._path_ref = scene.path_points_m
             self._path_m = thin_polyline(scene.path_points_m, 0.5 / self.px_per_m)
             self._path_boxes = segment_boxes(self._path_m) if len(self._path_m) >= 2 else None
