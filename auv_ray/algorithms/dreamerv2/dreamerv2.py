@@ -333,12 +333,21 @@ class DreamerV2(Algorithm):
         self._seed_env_runner_modules()
 
     def _seed_env_runner_modules(self) -> None:
-        """Gives every EnvRunner's module its own sampling stream (seed + worker index)."""
-        base = 0 if self.config.seed is None else int(self.config.seed)
+        """Gives every EnvRunner's module and random-action space its own seeded stream.
+
+        RLlib seeds the envs' resets but not the action space that ``random_actions=True``
+        samples from; both are seeded here from ``config.seed`` and the worker index.
+        """
+        if self.config.seed is None:
+            return
+        base = int(self.config.seed)
 
         def reseed(env_runner) -> None:
+            seed = base + 1000 * (env_runner.worker_index + 1)
             if getattr(env_runner, "module", None) is not None:
-                env_runner.module.reseed(base + 1000 * (env_runner.worker_index + 1))
+                env_runner.module.reseed(seed)
+            if getattr(env_runner, "env", None) is not None:
+                env_runner.env.action_space.seed(seed)
 
         self.env_runner_group.foreach_env_runner(reseed, local_env_runner=True)
 

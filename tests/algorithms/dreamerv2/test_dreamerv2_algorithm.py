@@ -245,3 +245,22 @@ def test_rl_module_alone_loads_from_checkpoint_and_acts_statefully(tmp_path):
                                         "is_first": torch.zeros(1)})
     torch.testing.assert_close(from_fresh[Columns.STATE_OUT]["h"], from_reset[Columns.STATE_OUT]["h"])
     assert not torch.allclose(carried[Columns.STATE_OUT]["h"], from_fresh[Columns.STATE_OUT]["h"])
+
+
+def test_same_seed_same_training():
+    def run(seed):
+        algo = tiny_config("Pendulum-v1").debugging(seed=seed).build_algo()
+        try:
+            algo.train()
+            algo.train()
+            weights = {k: v.clone() for k, v in learner_model(algo).state_dict().items()}
+            return weights, algo.replay_buffer.sample(B, L)
+        finally:
+            algo.stop()
+
+    (weights_a, replay_a), (weights_b, replay_b) = run(0), run(0)
+    _state_equal(weights_a, weights_b)
+    for key in replay_a:
+        np.testing.assert_array_equal(replay_a[key], replay_b[key])
+    weights_c, _ = run(1)
+    assert any(not torch.equal(weights_a[k], weights_c[k]) for k in weights_a)
