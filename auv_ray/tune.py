@@ -23,7 +23,13 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from auv_ray.experiments.sweeps import ALGORITHMS, BUDGETS, SweepConfigError, available_sweeps
+from auv_ray.experiments.sweeps import (
+    ALGORITHMS,
+    BUDGETS,
+    SweepConfigError,
+    SweepPlan,
+    available_sweeps,
+)
 from auv_ray.experiments.tracking import WANDB_MODES
 
 EXIT_INTERRUPTED = 130
@@ -93,16 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _forward_sigterm_to_tune() -> None:
-    """Treat SIGTERM like Ctrl-C: Tune saves the experiment state and stops (SIGUSR1 = Tune's stop)."""
-
-    def handler(signum, frame):
-        logger.warning("SIGTERM received: stopping the sweep after saving its state")
-        if signal.getsignal(signal.SIGUSR1) in (signal.SIG_DFL, None):
-            raise KeyboardInterrupt  # Tune is not running yet: nothing to save
-        os.kill(os.getpid(), signal.SIGUSR1)
-
-    signal.signal(signal.SIGTERM, handler)
+def _sigterm_like_ctrl_c(signum, frame) -> None:
+    """SIGTERM handler: Tune saves the experiment state and stops (SIGUSR1 is Tune's stop)."""
+    logger.warning("SIGTERM received: stopping the sweep after saving its state")
+    if signal.getsignal(signal.SIGUSR1) in (signal.SIG_DFL, None):
+        raise KeyboardInterrupt  # Tune is not running yet: nothing to save
+    os.kill(os.getpid(), signal.SIGUSR1)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -137,11 +139,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return 0
 
+    previous_handler = signal.signal(signal.SIGTERM, _sigterm_like_ctrl_c)
+    try:
+        return _run(plan, args, address, given)
+    finally:
+        signal.signal(signal.SIGTERM, previous_handler)
+
+
+def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: list[str]) -> int:
+    """Start or join Ray, run every experiment of ``plan``, report; returns the exit code."""
+    from auv_ray.experiments import cluster, runner
     from auv_ray.experiments.tracking import prepare_wandb_environment
 
     prepare_wandb_environment(args.wandb)
     runner.configure_tune_output()
-    _forward_sigterm_to_tune()
     try:
         resources = cluster.start_ray(address)
     except cluster.ClusterUnreachableError as error:
