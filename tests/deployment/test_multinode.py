@@ -34,7 +34,7 @@ RAY_BIN = Path(sys.executable).with_name("ray")
 SWEEP = "smoke"
 BUDGET = "quick"
 NODE_START_TIMEOUT_S = 90.0
-SWEEP_TIMEOUT_S = 270.0
+SWEEP_TIMEOUT_S = 480.0  # a failsafe: the sweep takes ~1-1.5 min on 2 idle cores, more when shared
 WORKER_RESOURCE = "worker_node"
 JOB_ALGORITHM = "ppo"  # the job run repeats one algorithm of the sweep, to stay in time
 
