@@ -60,7 +60,7 @@ def time_env(env_id: str, n_steps: int, n_resets: int, seed: int = 0) -> dict:
         obs, _, terminated, truncated, _ = env.step(action)
         steps.append(time.perf_counter() - t0)
         if len(steps) % 25 == 0:
-            scenes.append(env.unwrapped._scene)
+            scenes.append(env.unwrapped.scene)
         if terminated or truncated:
             obs, _ = env.reset(seed=seed + len(steps))
     env.close()

@@ -273,7 +273,7 @@ def test_radial_speed_reaches_the_reward_in_the_env():
     for _ in range(60):
         _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0], dtype=np.float32))
         assert not (terminated or truncated)
-        reading = env.unwrapped._reading
+        reading = env.unwrapped.rangefinder_reading
         if reading.radial_speed_mps.max() > 0.0:
             break
     else:
