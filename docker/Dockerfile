@@ -11,8 +11,9 @@
 #           -t REGISTRY/auv_ray:0.1.0-gpu .
 #
 # Run:    docker run --rm REGISTRY/auv_ray:0.1.0-cpu           (prints the sweep CLI's help)
-#         docker run --rm --gpus all -v "$PWD/results:/home/ray/auv_ray/results" \
+#         docker run --rm --gpus all --shm-size=8g -v "$PWD/results:/home/ray/auv_ray/results" \
 #           REGISTRY/auv_ray:0.1.0-gpu python -m auv_ray.tune --sweep seeds --budget full
+#         (--shm-size: Ray's object store lives in /dev/shm, which Docker limits to 64 MB)
 #
 # The base tag must match the Ray version pinned in pyproject.toml (ray[rllib,tune]==2.60.0) and
 # Python 3.11; the cluster manifests in docker/ must use the same Ray version. `rayproject/ray-ml`
@@ -23,7 +24,7 @@ ARG RAY_IMAGE_TAG=2.60.0-py311
 FROM rayproject/ray:${RAY_IMAGE_TAG}
 
 # Which torch wheel to install:
-#   cpu  - the CPU-only wheel from the PyTorch CPU index (no CUDA libraries: ~0.2 GB, not ~3 GB)
+#   cpu  - the CPU-only wheel from the PyTorch CPU index (no CUDA libraries, a much smaller image)
 #   cuda - PyPI's default torch wheel, which is built with CUDA and pulls NVIDIA's runtime wheels;
 #          use it with a `-gpu` / `-cuXXX` base tag.
 ARG TORCH_VARIANT=cpu
