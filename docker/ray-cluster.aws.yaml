@@ -6,13 +6,13 @@
 #   ray up docker/ray-cluster.aws.yaml
 #   ray exec docker/ray-cluster.aws.yaml --tmux \
 #     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
-#        --storage-path s3://YOUR-BUCKET/auv_ray/results"
+#        --storage-path s3://YOUR-BUCKET/auv_ray/results/seeds"
 #   ray attach docker/ray-cluster.aws.yaml --tmux   # the Tune progress table (Ctrl-b d detaches)
 #   ray dashboard docker/ray-cluster.aws.yaml        # http://127.0.0.1:8265
 #   ray down docker/ray-cluster.aws.yaml             # results stay in the bucket
 #
 # Resume an interrupted sweep: run the same `ray exec` command with --resume added.
-# Read results locally: `aws s3 sync s3://YOUR-BUCKET/auv_ray/results ./results`.
+# Read results locally: `aws s3 sync s3://YOUR-BUCKET/auv_ray/results/seeds ./results/seeds`.
 #
 # What you must change (marked CHANGE below): the bucket in the command above (and in the
 # instance profile's policy), the image, region and zones, the instance profile, the AMI, and the

@@ -11,7 +11,7 @@
 #   ray up docker/ray-cluster.local.yaml
 #   ray exec docker/ray-cluster.local.yaml --tmux \
 #     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
-#        --storage-path /mnt/auv_ray/results"
+#        --storage-path /mnt/auv_ray/results/seeds"
 #   ray attach docker/ray-cluster.local.yaml --tmux   # watch the Tune progress table
 #   ray down docker/ray-cluster.local.yaml            # stops Ray; results stay in /mnt/auv_ray
 #

@@ -8,10 +8,11 @@
 #
 # To run something else, delete the Job document below and submit by hand through the port-forward:
 #   ray job submit --address http://127.0.0.1:8265 -- \
-#     python -m auv_ray.tune --sweep seeds --budget full --storage-path /mnt/auv_ray/results
+#     python -m auv_ray.tune --sweep seeds --budget full --storage-path /mnt/auv_ray/results/seeds
 #
 # Results: every trial's progress.csv, TensorBoard files and checkpoints land on the shared volume
-# under /mnt/auv_ray/results/<sweep>/. To resume an interrupted sweep, submit the same command
+# under <storage-path>/<algorithm>/<trial>/ (one storage path per sweep, as the default
+# ./results/<sweep> locally). To resume an interrupted sweep, submit the same command
 # with --resume added. For a one-off sweep whose cluster is torn down afterwards, use rayjob.yaml.
 #
 # What you must change (marked CHANGE below):
@@ -150,4 +151,4 @@ spec:
             - --budget
             - full
             - --storage-path
-            - /mnt/auv_ray/results
+            - /mnt/auv_ray/results/seeds

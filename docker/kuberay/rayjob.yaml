@@ -6,10 +6,11 @@
 #   kubectl get rayjob auv-ray-seeds-full            # JOB STATUS: RUNNING -> SUCCEEDED
 #   kubectl logs -f job/auv-ray-seeds-full           # the sweep's console (Tune progress table)
 #
-# Results: /mnt/auv_ray/results/<sweep>/ on the volume claim `auv-ray-results` (progress.csv,
-# TensorBoard files and checkpoints per trial). Copy them out while the finished cluster is still
-# up (ttlSecondsAfterFinished), e.g. `kubectl cp <head-pod>:/mnt/auv_ray/results ./results`, or
-# from any other pod that mounts the claim.
+# Results: /mnt/auv_ray/results/seeds/<algorithm>/<trial>/ on the volume claim `auv-ray-results`
+# (progress.csv, TensorBoard files and checkpoints). Copy them out while the finished cluster is
+# still up (ttlSecondsAfterFinished), e.g.
+#   kubectl cp <head-pod>:/mnt/auv_ray/results/seeds ./results/seeds
+# or from any other pod that mounts the claim.
 #
 # Resume an interrupted sweep: delete the RayJob, add --resume to the entrypoint, apply again;
 # finished trials are not rerun and unfinished ones continue from their last checkpoint.
@@ -35,7 +36,9 @@ kind: RayJob
 metadata:
   name: auv-ray-seeds-full
 spec:
-  entrypoint: python -m auv_ray.tune --sweep seeds --budget full --storage-path /mnt/auv_ray/results
+  entrypoint: >-
+    python -m auv_ray.tune --sweep seeds --budget full
+    --storage-path /mnt/auv_ray/results/seeds
   shutdownAfterJobFinishes: true
   ttlSecondsAfterFinished: 600  # keep the finished cluster 10 minutes for inspection
   submitterPodTemplate:
