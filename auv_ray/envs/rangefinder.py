@@ -152,8 +152,8 @@ class Rangefinder:
         dist_O = np.sqrt(rel_O_2[:, 0] ** 2 + rel_O_2[:, 1] ** 2)
         bearing_O = np.arctan2(rel_O_2[:, 1], rel_O_2[:, 0]) - heading_rad
         inside_O = dist_O <= radius_O + CONTACT_TOLERANCE_M
-        with np.errstate(invalid="ignore", divide="ignore"):
-            half_width_O = np.where(inside_O, np.pi, np.arcsin(np.minimum(radius_O / dist_O, 1.0)))
+        ratio_O = np.divide(radius_O, dist_O, out=np.ones_like(dist_O), where=dist_O > 0.0)
+        half_width_O = np.where(inside_O, np.pi, np.arcsin(np.minimum(ratio_O, 1.0)))
         # ray i sits at -pi + (i + 1) dtheta, i.e. i = (angle + pi) / dtheta - 1
         lo_O = np.floor((bearing_O - half_width_O + np.pi) / dtheta).astype(np.int64) - 2
         hi_O = np.ceil((bearing_O + half_width_O + np.pi) / dtheta).astype(np.int64)
@@ -221,9 +221,8 @@ def _ray_circle_distances(dirs_P_2, rel_P_2, radii_P) -> np.ndarray:
     disc = (radii_P - perp) * (radii_P + perp)
     power = (dist - radii_P) * (dist + radii_P)  # |c|^2 - r^2 > 0 outside
     hit = (disc >= 0.0) & (t_ca > 0.0)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        t = power / (t_ca + np.sqrt(np.maximum(disc, 0.0)))
-    t = np.where(hit, t, np.inf)
+    near_root = t_ca + np.sqrt(np.maximum(disc, 0.0))  # > 0 wherever hit
+    t = np.divide(power, near_root, out=np.full_like(power, np.inf), where=hit)
     t[dist <= radii_P + CONTACT_TOLERANCE_M] = 0.0
     return t
 
@@ -245,10 +244,10 @@ def _ray_polygon_distances(dirs_P_2, a_P_K_2, b_P_K_2, inside_P) -> np.ndarray:
     num_u = ax * dy - ay * dx  # cross(a, d)
     edge_len = np.sqrt(ex * ex + ey * ey)
     parallel = np.abs(denom) <= 1e-12 * edge_len
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        t = num_t / denom
-        u = num_u / denom
-    hit = (~parallel) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+    crossing = ~parallel
+    t = np.divide(num_t, denom, out=np.full_like(denom, np.inf), where=crossing)
+    u = np.divide(num_u, denom, out=np.full_like(denom, np.inf), where=crossing)
+    hit = crossing & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
     t = np.where(hit, t, np.inf)
     if parallel.any():
         on_line = parallel & (np.abs(num_u) <= 1e-9 * np.maximum(edge_len, 1.0))
