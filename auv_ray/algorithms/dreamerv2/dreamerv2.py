@@ -238,8 +238,10 @@ class DreamerV2Config(AlgorithmConfig):
             e.append(f"reward_transform={self.reward_transform!r} is unknown; allowed: "
                      f"{', '.join(REWARD_TRANSFORMS)}")
         for name in ("world_model_lr", "actor_lr", "critic_lr", "adam_eps", "grad_clip_norm"):
-            if not getattr(self, name) > 0:
-                e.append(f"{name}={getattr(self, name)} must be > 0")
+            value = getattr(self, name)
+            is_schedule = name.endswith("_lr") and isinstance(value, list | tuple)  # RLlib lr schedule
+            if not is_schedule and not (isinstance(value, int | float) and value > 0):
+                e.append(f"{name}={value!r} must be > 0")
         if not 0.0 <= self.weight_decay < 1.0:
             e.append(f"weight_decay={self.weight_decay} must lie in [0, 1)")
         if not (isinstance(self.slow_critic_update, int) and self.slow_critic_update >= 1):
