@@ -139,11 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return 0
 
-    previous_handler = signal.signal(signal.SIGTERM, _sigterm_like_ctrl_c)
-    try:
-        return _run(plan, args, address, given)
-    finally:
-        signal.signal(signal.SIGTERM, previous_handler)
+    return _run(plan, args, address, given)
 
 
 def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: list[str]) -> int:
@@ -160,6 +156,8 @@ def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: 
         return 2
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+    # After ray.init, which installs its own SIGTERM handler (it aborts the driver).
+    previous_handler = signal.signal(signal.SIGTERM, _sigterm_like_ctrl_c)
     outcomes = []
     interrupted = False
     try:
@@ -186,6 +184,7 @@ def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: 
         import ray
 
         ray.shutdown()
+        signal.signal(signal.SIGTERM, previous_handler)
     if interrupted:
         print(
             "interrupted; continue with: python -m auv_ray.tune "

@@ -59,16 +59,16 @@ budgets:
     checkpoint: {frequency: 5}
     algorithms:
       dreamerv2:
-        # A CPU-sized model (the "small" preset narrowed to 96 units, CNN depth 8), short
+        # A CPU-sized model (the "small" preset narrowed to 64 units, CNN depth 8), short
         # sequences and DMC learning rates, so that a few hundred updates fit in 8 minutes.
         training:
           model_size: small
-          model_overrides: {deter: 96, hidden: 96, stoch: 16, classes: 16, cnn_depth: 8,
-                            mlp_units: 96, head_units: 96, actor_units: 96, critic_units: 96}
+          model_overrides: {deter: 64, hidden: 64, stoch: 16, classes: 16, cnn_depth: 8,
+                            mlp_units: 64, head_units: 64, actor_units: 64, critic_units: 64}
           batch_size_B: 16
-          batch_length_L: 32
+          batch_length_L: 16
           prefill_steps: 1000
-          training_ratio: 64          # replayed rows per env step: one update per 8 env steps
+          training_ratio: 16          # replayed rows per env step: one update per 16 env steps
           world_model_lr: 3.0e-4
           actor_lr: 8.0e-5
           critic_lr: 8.0e-5

@@ -6,9 +6,10 @@ Per finished episode the env runners log (means over the last ``window`` episode
 of DreamerV2 come from its learner.
 
 Each training result also gets top-level keys that are safe to rank and stop on:
-``success_rate`` and ``collision_rate`` carry the latest finite env-runner value forward (they
-are NaN only before the first finished episode, which Tune ranks lowest), and ``node_id`` names
-the Ray node the trial ran on.
+``success_rate``, ``collision_rate`` and ``episode_return_mean`` carry the latest finite
+env-runner value forward through iterations in which no episode ended (they are NaN only before
+the first finished episode, which Tune ranks lowest), and ``node_id`` names the Ray node the
+trial ran on.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ EPISODE_METRICS = {
     "cross_track_error_m_mean": lambda o: o.mean_cross_track_error_m,
     "episode_length_mean": lambda o: float(o.length),
 }
-CARRIED_METRICS = ("success_rate", "collision_rate")
+CARRIED_METRICS = ("success_rate", "collision_rate", "episode_return_mean")
 TORCH_THREADS_ENV = "AUV_RAY_TORCH_THREADS"
 
 
@@ -48,7 +49,7 @@ def episode_metric_values(outcome: EpisodeOutcome) -> dict[str, float]:
 
 
 def carry_forward(result: dict[str, Any], last: dict[str, float]) -> dict[str, float]:
-    """Top-level ``success_rate``/``collision_rate`` from ``result['env_runners']``, else ``last``.
+    """Top-level copies of ``result['env_runners'][CARRIED_METRICS]``, else the ``last`` values.
 
     Returns the updated memory of the latest finite values; writes the keys into ``result``.
     """

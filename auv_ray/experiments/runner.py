@@ -32,7 +32,7 @@ REPORTER_METRICS = {
     "num_env_steps_sampled_lifetime": "env steps",
     "success_rate": "success",
     "collision_rate": "collision",
-    "env_runners/episode_return_mean": "return",
+    "episode_return_mean": "return",
     "time_total_s": "time [s]",
 }
 REPORT_EVERY_S = 30

@@ -98,8 +98,10 @@ def test_rates_are_carried_forward_across_iterations_without_episodes():
     assert (result["success_rate"], result["collision_rate"]) == (0.5, 0.25)
     memory = carry_forward(result := {"env_runners": {"success_rate": math.nan}}, memory)
     assert (result["success_rate"], result["collision_rate"]) == (0.5, 0.25)
-    carry_forward(result := {"env_runners": {"success_rate": 0.75}}, memory)
-    assert result["success_rate"] == 0.75
+    carry_forward(
+        result := {"env_runners": {"success_rate": 0.75, "episode_return_mean": -3.0}}, memory
+    )
+    assert result["success_rate"] == 0.75 and result["episode_return_mean"] == -3.0
 
 
 def test_train_result_gets_rates_and_node_id():
