@@ -8,7 +8,8 @@ under ``--out`` (default ``outputs/imagine``):
 - ``episode_K/strip.png``: rows truth / prediction / |error| at a readable subset of steps;
 - ``episode_K/truth_vs_prediction.gif``: the two side by side, step by step;
 - ``episode_K/dense.png``: each dense feature, truth against prediction;
-- ``episode_K/errors.csv``: per step ``image_mse`` and ``dense_mse`` (``context + horizon`` rows);
+- ``episode_K/errors.csv``: per step ``image_mse`` and ``dense_mse``, and the same for the forecast
+  "nothing changes after the context" as a yardstick (``context + horizon`` rows);
 
 and across episodes ``error_vs_horizon.csv``, ``error_vs_horizon.png`` and ``summary.md``.
 Time alignment: observation ``t`` is what the agent saw before its action ``a_t``; the model
@@ -132,7 +133,7 @@ def write_episode(
     pred_images = predicted.get("image")
     true_dense = window.obs.get("dense")
     pred_dense = predicted.get("dense")
-    errors = imagination.per_step_errors(true_images, pred_images, true_dense, pred_dense)
+    errors = imagination.per_step_errors(true_images, pred_images, true_dense, pred_dense, context)
     imagination.write_errors_csv(errors, context, out_dir / "errors.csv")
     if true_images is not None and pred_images is not None:
         imagination.image_strip(true_images, pred_images, context, out_dir / "strip.png")

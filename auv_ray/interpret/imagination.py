@@ -8,7 +8,9 @@ summary of how the error grows with the horizon across episodes.
 
 Error definitions: ``image_mse`` is the mean over pixels and channels of the squared difference of
 the images scaled to [0, 1]; ``dense_mse`` is the mean over the dense features of the squared
-difference in the observation's own (scaled) units.
+difference in the observation's own (scaled) units. As a yardstick, ``*_hold`` is the error of the
+trivial forecast "nothing changes after the context" (the last context observation repeated): a
+world model is only informative where its error stays below it.
 """
 
 from __future__ import annotations
@@ -29,7 +31,13 @@ ERROR_GAIN = 2.0  # error images show min(1, gain * |truth - prediction|) (mean 
 LABEL_HEIGHT_PX = 16
 ROW_LABEL_WIDTH_PX = 78
 BACKGROUND = (255, 255, 255)
-ERROR_FIELDS = ("step", "phase", "image_mse", "dense_mse")
+ERROR_NAMES = ("image_mse", "dense_mse", "image_mse_hold", "dense_mse_hold")
+ERROR_FIELDS = ("step", "phase") + ERROR_NAMES
+
+
+def _mse_per_step(a_T: np.ndarray, b_T: np.ndarray, scale: float) -> np.ndarray:
+    diff = (np.asarray(a_T, dtype=np.float64) - np.asarray(b_T, dtype=np.float64)) / scale
+    return (diff**2).reshape(len(diff), -1).mean(axis=1)
 
 
 def per_step_errors(
@@ -37,32 +45,34 @@ def per_step_errors(
     pred_images_T: np.ndarray | None,
     true_dense_T: np.ndarray | None,
     pred_dense_T: np.ndarray | None,
+    context: int,
 ) -> dict[str, np.ndarray]:
-    """``image_mse [T]`` and ``dense_mse [T]`` (NaN where a modality is absent)."""
+    """Per step ``[T]``: the model's ``image_mse``/``dense_mse`` and the hold-last-context yardstick
+    ``image_mse_hold``/``dense_mse_hold`` (NaN in the context and where a modality is absent)."""
     lengths = [len(a) for a in (true_images_T, true_dense_T) if a is not None]
     if not lengths:
         raise ValueError("need true images or true dense features to compute errors")
     n_steps = lengths[0]
-    image_mse = np.full(n_steps, np.nan)
-    dense_mse = np.full(n_steps, np.nan)
-    if true_images_T is not None and pred_images_T is not None:
-        diff = (np.asarray(true_images_T, dtype=np.float64) - np.asarray(pred_images_T, dtype=np.float64)) / 255.0
-        image_mse = (diff**2).reshape(n_steps, -1).mean(axis=1)
-    if true_dense_T is not None and pred_dense_T is not None:
-        diff = np.asarray(true_dense_T, dtype=np.float64) - np.asarray(pred_dense_T, dtype=np.float64)
-        dense_mse = (diff**2).reshape(n_steps, -1).mean(axis=1)
-    return {"image_mse": image_mse, "dense_mse": dense_mse}
+    if not 1 <= context <= n_steps:
+        raise ValueError(f"context must lie in [1, {n_steps}], got {context}")
+    errors = {name: np.full(n_steps, np.nan) for name in ERROR_NAMES}
+    for key, truth, pred, scale in (("image", true_images_T, pred_images_T, 255.0), ("dense", true_dense_T, pred_dense_T, 1.0)):
+        if truth is None or pred is None:
+            continue
+        errors[f"{key}_mse"] = _mse_per_step(truth, pred, scale)
+        held = np.repeat(np.asarray(truth)[context - 1 : context], n_steps - context, axis=0)
+        errors[f"{key}_mse_hold"][context:] = _mse_per_step(np.asarray(truth)[context:], held, scale)
+    return errors
 
 
 def write_errors_csv(errors: dict[str, np.ndarray], context: int, path: Path) -> Path:
-    """One row per step: ``step, phase (context|imagined), image_mse, dense_mse``."""
+    """One row per step: ``step, phase (context|imagined)`` and the errors of :data:`ERROR_NAMES`."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(ERROR_FIELDS)
         for t in range(len(errors["image_mse"])):
-            writer.writerow(
-                [t, "context" if t < context else "imagined", _csv_float(errors["image_mse"][t]), _csv_float(errors["dense_mse"][t])]
-            )
+            phase = "context" if t < context else "imagined"
+            writer.writerow([t, phase, *(_csv_float(errors[name][t]) for name in ERROR_NAMES)])
     return path
 
 
@@ -174,8 +184,10 @@ def dense_plot(
 def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: int) -> dict[str, np.ndarray]:
     """Per step across episodes: mean and std of each error, and how many episodes reached it."""
     n_steps = max(len(e["image_mse"]) for e in errors_per_episode)
+    lengths = np.array([len(e["image_mse"]) for e in errors_per_episode])
     summary: dict[str, np.ndarray] = {"step": np.arange(n_steps)}
-    for name in ("image_mse", "dense_mse"):
+    summary["episodes"] = (lengths[:, None] > np.arange(n_steps)[None, :]).sum(axis=0)
+    for name in ERROR_NAMES:
         table = np.full((len(errors_per_episode), n_steps), np.nan)
         for row, errors in enumerate(errors_per_episode):
             table[row, : len(errors[name])] = errors[name]
@@ -185,13 +197,12 @@ def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: in
             var = np.where(counts > 0, np.nansum((table - mean) ** 2, axis=0) / np.maximum(counts, 1), np.nan)
         summary[f"{name}_mean"] = mean
         summary[f"{name}_std"] = np.sqrt(var)
-        summary["episodes"] = counts
     summary["phase"] = np.array(["context" if t < context else "imagined" for t in range(n_steps)])
     return summary
 
 
 def write_summary_csv(summary: dict[str, np.ndarray], path: Path) -> Path:
-    fields = ("step", "phase", "episodes", "image_mse_mean", "image_mse_std", "dense_mse_mean", "dense_mse_std")
+    fields = ("step", "phase", "episodes", *(f"{name}_{stat}" for name in ERROR_NAMES for stat in ("mean", "std")))
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(fields)
@@ -218,8 +229,10 @@ def plot_summary(summary: dict[str, np.ndarray], context: int, path: Path) -> Pa
     for ax, name, title in zip(axes, ("image_mse", "dense_mse"), ("image MSE [0-1 scale]", "dense MSE"), strict=True):
         mean, std = summary[f"{name}_mean"], summary[f"{name}_std"]
         if np.isfinite(mean).any():
-            ax.plot(summary["step"], mean, color="tab:red")
+            ax.plot(summary["step"], mean, color="tab:red", label="world model")
             ax.fill_between(summary["step"], np.maximum(mean - std, 0), mean + std, color="tab:red", alpha=0.2)
+            ax.plot(summary["step"], summary[f"{name}_hold_mean"], color="grey", linestyle="--",
+                    label="hold last context frame")
         ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
         ax.set_xlabel("step (imagination starts after the shaded context)")
         ax.set_title(f"{title}, mean ± std over {int(summary['episodes'].max())} episodes", fontsize=9)
@@ -243,9 +256,14 @@ def summary_markdown(summary: dict[str, np.ndarray], context: int, checkpoint: s
         ctx = float(np.nanmean(mean[:context])) if context else math.nan
         at = ", ".join(f"+{k}: {mean[context + k - 1]:.4g}" for k in marks if np.isfinite(mean[context + k - 1]))
         lines.append(f"- {label}: context (reconstruction) {ctx:.4g}; imagined {at}.")
-        last = mean[context:][np.isfinite(mean[context:])]
-        if last.size and ctx > 0:
-            lines.append(f"  At the last imagined step it is {last[-1] / ctx:.1f}× the context error.")
+        finite = np.flatnonzero(np.isfinite(mean[context:]))
+        if finite.size and ctx > 0:
+            last = context + finite[-1]
+            hold = summary[f"{name}_hold_mean"][last]
+            lines.append(
+                f"  At the last imagined step (+{last - context + 1}) it is {mean[last] / ctx:.1f}× the context "
+                f"error; holding the last context frame would give {hold:.4g} there."
+            )
     lines += [
         f"- Episodes: {int(summary['episodes'].max())}; context {context} real steps, horizon {n_steps - context} imagined steps.",
         "",

@@ -24,12 +24,16 @@ def episode():
 
 def test_errors_are_zero_where_prediction_is_right_and_exact_where_wrong(episode, tmp_path):
     truth, pred, dense_true, dense_pred = episode
-    errors = imagination.per_step_errors(truth, pred, dense_true, dense_pred)
+    errors = imagination.per_step_errors(truth, pred, dense_true, dense_pred, CONTEXT)
     assert np.all(errors["image_mse"][:CONTEXT] == 0)
     t = CONTEXT + 3
     expected = ((truth[t, :8].astype(float) / 255) ** 2).sum() / truth[t].size
     assert errors["image_mse"][t] == pytest.approx(expected)
     np.testing.assert_allclose(errors["dense_mse"], np.linspace(0, 1, CONTEXT + HORIZON) ** 2)
+    assert np.isnan(errors["image_mse_hold"][:CONTEXT]).all()
+    held = ((truth[t].astype(float) - truth[CONTEXT - 1].astype(float)) / 255) ** 2
+    assert errors["image_mse_hold"][t] == pytest.approx(held.mean())
+    assert errors["dense_mse_hold"][t] == pytest.approx(((dense_true[t] - dense_true[CONTEXT - 1]) ** 2).mean())
     path = imagination.write_errors_csv(errors, CONTEXT, tmp_path / "errors.csv")
     rows = list(csv.DictReader(path.open()))
     assert len(rows) == CONTEXT + HORIZON
@@ -62,8 +66,8 @@ def test_strip_gif_and_dense_plot_have_the_promised_layout(episode, tmp_path):
 
 def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_path):
     truth, pred, dense_true, dense_pred = episode
-    full = imagination.per_step_errors(truth, pred, dense_true, dense_pred)
-    short = imagination.per_step_errors(truth[:20], truth[:20], dense_true[:20], dense_true[:20])
+    full = imagination.per_step_errors(truth, pred, dense_true, dense_pred, CONTEXT)
+    short = imagination.per_step_errors(truth[:20], truth[:20], dense_true[:20], dense_true[:20], CONTEXT)
     summary = imagination.horizon_summary([full, short], CONTEXT)
     assert len(summary["step"]) == CONTEXT + HORIZON
     np.testing.assert_array_equal(summary["episodes"][:20], 2)
@@ -74,4 +78,5 @@ def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_pat
     assert len(list(csv.DictReader((tmp_path / "s.csv").open()))) == CONTEXT + HORIZON
     imagination.plot_summary(summary, CONTEXT, tmp_path / "s.png")
     text = imagination.summary_markdown(summary, CONTEXT, "ckpt")
-    assert "+45:" in text and "context (reconstruction)" in text
+    assert "+45:" in text and "context (reconstruction)" in text and "holding the last context frame" in text
+    np.testing.assert_allclose(summary["image_mse_hold_mean"][20:], full["image_mse_hold"][20:])
