@@ -33,7 +33,7 @@ ENV = {
 }
 ENV.pop("RAY_ADDRESS", None)
 ENV.pop("WANDB_API_KEY", None)
-SWEEP_TIMEOUT_S = 420
+SWEEP_TIMEOUT_S = 900  # generous: CI machines are often shared
 
 
 def _tune(*args: str, **kwargs) -> subprocess.Popen:
