@@ -40,7 +40,7 @@ DREAMER_ALGORITHM = "DreamerV2"
 
 
 class CheckpointError(ValueError):
-    """A checkpoint that cannot be pictured (the wrong algorithm, or no env to run it on)."""
+    """A checkpoint that cannot be pictured: not DreamerV2, or not trained on Dict observations."""
 
 
 def dreamer_checkpoint(path: str | Path):
@@ -85,6 +85,10 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
     import torch
 
     obs, _ = env.reset(seed=seed)
+    if not isinstance(obs, dict):
+        raise CheckpointError(
+            f"imagine pictures Dict observations (image and dense); the env gives {type(obs).__name__}"
+        )
     state = model.initial_state(1)
     is_first = torch.ones(1)
     observations: list[dict[str, np.ndarray]] = []
