@@ -78,36 +78,13 @@ class EnvMetricsCallback(RLlibCallback):
     ) -> None:
         limit_torch_threads()
 
-    def on_episode_step(
-        self,
-        *,
-        episode,
-        env_runner=None,
-        metrics_logger=None,
-        env=None,
-        env_index,
-        rl_module=None,
-        **kwargs,
-    ) -> None:
-        state = episode.custom_data.get(_TALLY_KEY)
-        tally = EpisodeTally.from_state(state) if state else EpisodeTally()
+    def on_episode_step(self, *, episode, **kwargs) -> None:
+        tally = _tally_of(episode)
         tally.add_step(episode.get_infos(-1), episode.get_rewards(-1))
         episode.custom_data[_TALLY_KEY] = tally.to_state()
 
-    def on_episode_end(
-        self,
-        *,
-        episode,
-        env_runner=None,
-        metrics_logger=None,
-        env=None,
-        env_index,
-        rl_module=None,
-        **kwargs,
-    ) -> None:
-        state = episode.custom_data.get(_TALLY_KEY)
-        tally = EpisodeTally.from_state(state) if state else EpisodeTally()
-        outcome = tally.outcome(final_info=episode.get_infos(-1))
+    def on_episode_end(self, *, episode, env_runner=None, metrics_logger=None, **kwargs) -> None:
+        outcome = _tally_of(episode).outcome(final_info=episode.get_infos(-1))
         window = env_runner.config.metrics_num_episodes_for_smoothing if env_runner else 100
         for name, value in episode_metric_values(outcome).items():
             metrics_logger.log_value(name, value, reduce="mean", window=window)
@@ -115,6 +92,13 @@ class EnvMetricsCallback(RLlibCallback):
     def on_train_result(self, *, algorithm, metrics_logger=None, result, **kwargs) -> None:
         self._carried = carry_forward(result, self._carried)
         result["node_id"] = _current_node_id()
+
+
+def _tally_of(episode) -> EpisodeTally:
+    """The running tally kept in the episode's ``custom_data`` (copied along when RLlib cuts
+    an episode into chunks)."""
+    state = episode.custom_data.get(_TALLY_KEY)
+    return EpisodeTally.from_state(state) if state else EpisodeTally()
 
 
 def _current_node_id() -> str:
