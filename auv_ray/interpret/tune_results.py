@@ -24,7 +24,7 @@ METRIC_KEYS: dict[str, tuple[str, ...]] = {
     "env_steps": ("num_env_steps_sampled_lifetime", "env_runners/num_env_steps_sampled_lifetime"),
     "success_rate": ("env_runners/success_rate", "success_rate"),
     "collision_rate": ("env_runners/collision_rate", "collision_rate"),
-    "episode_return": ("env_runners/episode_return_mean",),
+    "episode_return": ("env_runners/episode_return_mean", "episode_return_mean"),
     "time_total_s": ("time_total_s",),
     "training_iteration": ("training_iteration",),
 }
