@@ -5,8 +5,9 @@ learner), global-norm clipping at 100 and three Adam steps. Batch B × L of 64×
 dense observations with a 2-d Box action, imagination horizon H. RLlib's DreamerV3 is timed in the
 same process on the same batch shape through its own TorchLearner (``Learner.update``), with the
 model size nearest in parameter count to each of our presets (its encoder takes one image key, so
-it gets the image only). Timings are medians over the repeats after warm-up; because the machine
-is shared, compare the ratio column, which is measured in the same process.
+it gets the image only). The two are timed alternately, update by update, and the speed-up is the
+median of the per-pair ratios: on a shared machine the absolute seconds drift with the load, the
+ratio much less.
 
 Usage::
 
@@ -62,7 +63,8 @@ def make_batch(batch: int, length: int, seed: int = 0) -> dict:
     }
 
 
-def time_ours(size: str, batch: dict, horizon: int, repeats: int, warmup: int) -> dict:
+def ours_update_fn(size: str, batch: dict, horizon: int):
+    """(update function, parameter counts) for our model with three Adam optimizers."""
     model = DreamerV2Model(OBS_SPACE, ACTION_SPACE, {"model_size": size, "seed": 0})
     parts = {"world_model": model.world_model, "actor": model.actor, "critic": model.critic}
     lrs = {"world_model": 1e-4, "actor": 8e-5, "critic": 8e-5}
@@ -81,19 +83,21 @@ def time_ours(size: str, batch: dict, horizon: int, repeats: int, warmup: int) -
             torch.nn.utils.clip_grad_norm_(module.parameters(), 100.0)
             optimizers[name].step()
 
-    times = _time(update, repeats, warmup)
-    counts = model.parameter_counts()
-    return {"params": counts["total"], "counts": counts, "seconds": times}
+    return update, model.parameter_counts()
 
 
-def _time(fn, repeats: int, warmup: int) -> list[float]:
+def time_interleaved(fns: dict, repeats: int, warmup: int) -> dict[str, list[float]]:
+    """Seconds per call of each function, alternating between them so that load drifts on a
+    shared machine hit all of them alike."""
     for _ in range(warmup):
-        fn()
-    times = []
+        for fn in fns.values():
+            fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
     for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
     return times
 
 
@@ -126,7 +130,8 @@ def rllib_param_count(learner) -> int:
     return sum(p.numel() for name, p in module.named_parameters() if "ema" not in name)
 
 
-def time_rllib(learner, batch_size: int, length: int, repeats: int, warmup: int) -> list[float]:
+def rllib_update_fn(learner, batch_size: int, length: int):
+    """Update function feeding RLlib's DreamerV3 learner a fixed random [B, T] batch."""
     from ray.rllib.core import DEFAULT_MODULE_ID
     from ray.rllib.policy.sample_batch import MultiAgentBatch, SampleBatch
     from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME
@@ -146,7 +151,7 @@ def time_rllib(learner, batch_size: int, length: int, repeats: int, warmup: int)
     def update() -> None:
         learner.update(batch=ma_batch, timesteps={NUM_ENV_STEPS_SAMPLED_LIFETIME: 1})
 
-    return _time(update, repeats, warmup)
+    return update
 
 
 def main() -> None:
@@ -165,44 +170,54 @@ def main() -> None:
 
     batch = make_batch(args.batch, args.length)
     steps = args.batch * args.length
-    rows = []
-    rllib_counts: dict[str, tuple[int, object]] = {}
+    rllib_learners: dict[str, tuple[int, object]] = {}
     if not args.no_rllib:
         for size in RLLIB_SIZES:
             learner, _ = rllib_learner(size, args.batch, args.length, args.horizon)
-            rllib_counts[size] = (rllib_param_count(learner), learner)
+            rllib_learners[size] = (rllib_param_count(learner), learner)
+    rows = []
     for size in args.sizes:
-        ours = time_ours(size, batch, args.horizon, args.repeats, args.warmup)
-        row = {"size": size, "params": ours["params"], "s": statistics.median(ours["seconds"])}
-        print(f"ours {size}: {ours['counts']}", flush=True)
-        if rllib_counts:
-            nearest = min(rllib_counts, key=lambda k: abs(rllib_counts[k][0] - ours["params"]))
-            count, learner = rllib_counts[nearest]
-            rllib_s = statistics.median(
-                time_rllib(learner, args.batch, args.length, args.repeats, args.warmup)
+        ours, counts = ours_update_fn(size, batch, args.horizon)
+        print(f"ours {size}: {counts}", flush=True)
+        fns = {"ours": ours}
+        row = {"size": size, "params": counts["total"]}
+        if rllib_learners:
+            nearest = min(rllib_learners, key=lambda k: abs(rllib_learners[k][0] - counts["total"]))
+            count, learner = rllib_learners[nearest]
+            fns["rllib"] = rllib_update_fn(learner, args.batch, args.length)
+            row.update(rllib_size=nearest, rllib_params=count)
+        times = time_interleaved(fns, args.repeats, args.warmup)
+        row["s"] = statistics.median(times["ours"])
+        if "rllib" in times:
+            row["rllib_s"] = statistics.median(times["rllib"])
+            row["ratio"] = statistics.median(
+                r / o for r, o in zip(times["rllib"], times["ours"], strict=True)
             )
-            row.update(rllib_size=nearest, rllib_params=count, rllib_s=rllib_s)
+        row["load"] = os.getloadavg()[0]
         rows.append(row)
-        print(_format_row(row, steps), flush=True)
+        print(_format_row(row, steps), {k: [round(t, 3) for t in v] for k, v in times.items()},
+              flush=True)
 
     print()
     print(f"B={args.batch} L={args.length} H={args.horizon}, image 64x64x3 + dense 7, Box(2), "
-          f"torch threads {args.threads}, median of {args.repeats} after {args.warmup} warm-up")
+          f"torch threads {args.threads}, {args.repeats} interleaved repeats after {args.warmup} "
+          "warm-up; speed-up = median of per-repeat RLlib/ours ratios")
     print("| preset | params | s/update | replayed steps/s | RLlib DV3 size | RLlib params "
-          "| RLlib s/update | speed-up |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| RLlib s/update | speed-up | load avg |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         print(_format_row(row, steps))
 
 
 def _format_row(row: dict, steps: int) -> str:
     ours = f"| {row['size']} | {row['params'] / 1e6:.2f} M | {row['s']:.3f} | {steps / row['s']:.0f} |"
+    load = f" {row['load']:.1f} |"
     if "rllib_s" not in row:
-        return ours + " – | – | – | – |"
+        return ours + " – | – | – | – |" + load
     return ours + (
         f" {row['rllib_size']} | {row['rllib_params'] / 1e6:.2f} M | {row['rllib_s']:.3f} "
-        f"| {row['rllib_s'] / row['s']:.2f}× |"
-    )
+        f"| {row['ratio']:.2f}× |"
+    ) + load
 
 
 if __name__ == "__main__":

@@ -349,8 +349,9 @@ class DreamerV2Model(nn.Module):
             )
             wm_loss = wm_loss + scales.get("continue", 1.0) * cont_loss
             metrics["wm/continue_loss"] = cont_loss
-        prior_entropy = OneHotStraightThrough(post["prior_logits"]).entropy().sum(-1).mean()
-        post_entropy = OneHotStraightThrough(post["post_logits"]).entropy().sum(-1).mean()
+        with torch.no_grad():
+            prior_entropy = OneHotStraightThrough(post["prior_logits"]).entropy().sum(-1).mean()
+            post_entropy = OneHotStraightThrough(post["post_logits"]).entropy().sum(-1).mean()
         metrics.update({
             "wm/loss": wm_loss,
             "wm/kl": kl_value,
@@ -403,12 +404,13 @@ class DreamerV2Model(nn.Module):
             traj = wm.imagine(start, policy, horizon, generator)
             features_N_H1 = traj["features"]
             rewards_N_H1 = wm.reward_head(features_N_H1)
+            # disc_0 is the real γ·(1 − terminated) of the start row, so the head starts at s_1.
             if hyper["pred_continue"]:
-                disc_N_H1 = torch.sigmoid(wm.continue_head(features_N_H1))
+                disc_N_H = torch.sigmoid(wm.continue_head(features_N_H1[:, 1:]))
             else:
-                disc_N_H1 = torch.full_like(rewards_N_H1, gamma)
+                disc_N_H = torch.full_like(rewards_N_H1[:, 1:], gamma)
         true_first_N = L.continue_targets(start_is_terminated_N, gamma)
-        disc_N_H1 = torch.cat([true_first_N.unsqueeze(-1), disc_N_H1[:, 1:]], dim=-1)
+        disc_N_H1 = torch.cat([true_first_N.unsqueeze(-1), disc_N_H], dim=-1)
         weights_N_H1 = L.imagination_weights(disc_N_H1).detach()
         slow_values_N_H1 = self.slow_critic(features_N_H1)
         returns_N_H = L.lambda_returns(

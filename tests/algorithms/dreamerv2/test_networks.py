@@ -55,8 +55,11 @@ def test_decoder_upsamples_1_5_13_30_64_and_returns_hwc():
         if isinstance(layer, torch.nn.ConvTranspose2d):
             sizes.append(h.shape[-1])
     assert sizes == [5, 13, 30, 64]
-    out = decoder(torch.zeros(6, 20))
+    features = torch.randn(6, 20, generator=torch.Generator().manual_seed(0))
+    out = decoder(features)
     assert out["image"].shape == (6, 3, 64, 64) and out["dense"].shape == (6, 7)
+    # The first transposed convolution, computed as a matrix product, equals the module's own.
+    torch.testing.assert_close(out["image"], decoder.cnn(decoder.cnn_in(features)[..., None, None]))
 
 
 def test_unsupported_observation_shapes_are_rejected():

@@ -59,7 +59,7 @@ class MultiDecoder(nn.Module):
             for index, (kernel, out_channels) in enumerate(zip(DECONV_KERNELS, depths, strict=True)):
                 layers.append(nn.ConvTranspose2d(in_channels, out_channels, kernel, stride=2))
                 if index < len(DECONV_KERNELS) - 1:
-                    layers.append(nn.ELU())
+                    layers.append(nn.ELU(inplace=True))
                 in_channels = out_channels
             self.cnn = nn.Sequential(*layers)
         if self.vector_keys:
@@ -67,11 +67,24 @@ class MultiDecoder(nn.Module):
             for key in self.vector_keys:
                 self.vector_out[key] = nn.Linear(self.mlp.out_dim, shapes[key][0])
 
+    def _deconv_from_vector(self, x_N_D: torch.Tensor) -> torch.Tensor:
+        """The transposed-convolution stack applied to a 1×1 map with ``D`` channels.
+
+        On a 1×1 input the first transposed convolution is exactly a matrix product with its
+        weight reshaped to ``[D, C·k·k]``; computing it as one GEMM gives the same result several
+        times faster on CPU than the generic transposed-convolution kernel.
+        """
+        first = self.cnn[0]
+        weight = first.weight  # [D, C, k, k]
+        channels, kernel = weight.shape[1], weight.shape[2]
+        x = (x_N_D @ weight.reshape(weight.shape[0], -1)).view(-1, channels, kernel, kernel)
+        x = x + first.bias.view(1, channels, 1, 1)
+        return self.cnn[1:](x)
+
     def forward(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
         out: dict[str, torch.Tensor] = {}
         if self.cnn is not None:
-            x = self.cnn_in(features).unsqueeze(-1).unsqueeze(-1)
-            image_NCHW = self.cnn(x)
+            image_NCHW = self._deconv_from_vector(self.cnn_in(features))
             sizes = [self.shapes[k][2] for k in self.image_keys]
             for key, part in zip(self.image_keys, image_NCHW.split(sizes, dim=1), strict=True):
                 out[key] = part

@@ -20,7 +20,7 @@ class MLP(nn.Module):
         modules: list[nn.Module] = []
         width = in_dim
         for _ in range(layers):
-            modules += [nn.Linear(width, units), nn.ELU()]
+            modules += [nn.Linear(width, units), nn.ELU(inplace=True)]
             width = units
         if out_dim is not None:
             modules.append(nn.Linear(width, out_dim))
