@@ -151,6 +151,7 @@ def _run_config(plan: SweepPlan, exp: ExperimentPlan, wandb_mode: str):
             parameter_columns=["seed", *sorted(exp.search_space)],
             max_report_frequency=REPORT_EVERY_S,
             max_column_length=12,
+            print_intermediate_tables=True,  # else decided by the verbosity a previous run left
         ),
         verbose=1,
     )
