@@ -129,7 +129,9 @@ def test_smoke_sweep_runs_both_algorithms_to_their_stop(smoke_run):
     assert {"success_rate", "collision_rate", "progress_mean", "cross_track_error_m_mean"} <= (
         runner_keys
     )
-    assert "success" in out and "collision" in out  # the console reporter's metric columns
+    # the console reporter's table, with its metric columns, for both experiments
+    assert "success" in out and "collision" in out and "return" in out
+    assert "| DreamerV2_seed=0" in out and "| PPO_seed=0" in out
 
 
 def _check_report(report: Path, episodes: int, seed: int) -> dict:
