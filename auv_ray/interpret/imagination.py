@@ -145,7 +145,15 @@ def truth_vs_prediction_gif(
         phase = "context (observed)" if t < context else f"imagined +{t - context + 1}"
         ImageDraw.Draw(frame).text((4, 2), f"truth | prediction   t={t}  {phase}", fill=(0, 0, 0))
         frames.append(frame)
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=GIF_FRAME_MS, loop=0, optimize=True)
+    # One palette for the whole animation (from a montage of every few frames) and no dithering:
+    # a third of the size of per-frame palettes, and flat colours stay flat.
+    sample = frames[:: max(1, len(frames) // 8)]
+    montage = Image.new("RGB", (sample[0].width, sample[0].height * len(sample)))
+    for i, frame in enumerate(sample):
+        montage.paste(frame, (0, i * frame.height))
+    palette = montage.quantize(256, dither=Image.Dither.NONE)
+    indexed = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames]
+    indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=GIF_FRAME_MS, loop=0, optimize=True)
     return path
 
 
