@@ -276,6 +276,8 @@ def test_parameter_counts_are_pinned():
     expected = {
         "nano": {"encoder": 12316, "rssm": 15328, "decoder": 65142, "reward": 2657,
                  "continue": 2657, "actor": 2756, "critic": 2657, "total": 103513},
+        "small": {"encoder": 214840, "rssm": 619312, "decoder": 1257666, "reward": 131801,
+                  "continue": 131801, "actor": 132404, "critic": 131801, "total": 2619625},
         "thesis": {"encoder": 2035712, "rssm": 1326448, "decoder": 10860618, "reward": 971601,
                    "continue": 971601, "actor": 972804, "critic": 971601, "total": 18110385},
     }
