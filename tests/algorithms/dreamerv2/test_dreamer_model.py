@@ -296,3 +296,31 @@ def test_discrete_vector_nano_parameter_count():
     space = gym.spaces.Box(-np.inf, np.inf, (4,), np.float32)
     counts = DreamerV2Model(space, gym.spaces.Discrete(2), {"model_size": "nano"}).parameter_counts()
     assert counts["actor"] == (48 * 32 + 32) + (32 * 32 + 32) + (32 * 2 + 2)
+
+
+def test_without_continue_head_weights_are_powers_of_gamma():
+    model = make_model()
+    batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 4)
+    gamma, horizon = 0.9, 4
+    _, metrics = model.compute_losses(
+        batch, {"horizon": horizon, "gamma": gamma, "pred_continue": False}
+    )
+    assert "wm/continue_loss" not in metrics
+    want = sum(gamma**t for t in range(horizon + 1)) / (horizon + 1)
+    torch.testing.assert_close(metrics["imagined/weight_mean"], torch.tensor(want))
+
+
+@pytest.mark.parametrize("name", ["box", "discrete"])
+def test_mixed_actor_gradient_and_exploration_noise(name):
+    obs_space, action_space = SPACES[name]
+    model = make_model(obs_space, action_space, expl_noise=0.5)
+    batch = random_batch(obs_space, action_space, 2, 4)
+    losses, _ = model.compute_losses(batch, {"horizon": 4, "actor_grad": "both"})
+    grads = torch.autograd.grad(losses["actor"], list(model.actor.parameters()))
+    assert all(torch.isfinite(g).all() for g in grads) and any(g.abs().sum() > 0 for g in grads)
+    obs = random_obs(obs_space, (64,), torch.Generator().manual_seed(1))
+    actions, _ = model.act(obs, model.initial_state(64), torch.ones(64), explore=True)
+    if model.is_discrete:
+        assert actions.min() >= 0 and actions.max() < action_space.n
+    else:
+        assert actions.abs().max() <= 1.0
