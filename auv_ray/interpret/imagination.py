@@ -145,16 +145,26 @@ def truth_vs_prediction_gif(
         phase = "context (observed)" if t < context else f"imagined +{t - context + 1}"
         ImageDraw.Draw(frame).text((4, 2), f"truth | prediction   t={t}  {phase}", fill=(0, 0, 0))
         frames.append(frame)
-    # One palette for the whole animation (from a montage of every few frames) and no dithering:
-    # a third of the size of per-frame palettes, and flat colours stay flat.
-    sample = frames[:: max(1, len(frames) // 8)]
-    montage = Image.new("RGB", (sample[0].width, sample[0].height * len(sample)))
-    for i, frame in enumerate(sample):
-        montage.paste(frame, (0, i * frame.height))
-    palette = montage.quantize(256, dither=Image.Dither.NONE)
+    palette = _shared_palette(true_images_T, pred_images_T)
     indexed = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames]
     indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=GIF_FRAME_MS, loop=0, optimize=True)
     return path
+
+
+def _shared_palette(true_images_T: np.ndarray, pred_images_T: np.ndarray) -> Image.Image:
+    """One GIF palette for a whole animation, used without dithering (a third of the size of
+    per-frame palettes): every exact colour of the true frames (the env draws a handful), white and
+    black for the caption, and the rest median-cut from a sample of predicted frames."""
+    exact = np.unique(
+        np.concatenate([true_images_T.reshape(-1, 3), np.array([[255, 255, 255], [0, 0, 0]], dtype=np.uint8)]), axis=0
+    )[:64]
+    sample = np.asarray(pred_images_T[:: max(1, len(pred_images_T) // 8)], dtype=np.uint8)
+    quantized = Image.fromarray(sample.reshape(-1, sample.shape[2], 3)).quantize(256 - len(exact), dither=Image.Dither.NONE)
+    learned = np.array(quantized.getpalette()[: 3 * (256 - len(exact))], dtype=np.uint8).reshape(-1, 3)
+    colours = np.concatenate([exact, learned]).astype(np.uint8)
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(colours.flatten().tolist() + [0] * (768 - colours.size))
+    return palette
 
 
 def dense_plot(

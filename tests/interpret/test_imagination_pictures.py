@@ -80,3 +80,17 @@ def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_pat
     text = imagination.summary_markdown(summary, CONTEXT, "ckpt")
     assert "+45:" in text and "context (reconstruction)" in text and "holding the last context frame" in text
     np.testing.assert_allclose(summary["image_mse_hold_mean"][20:], full["image_mse_hold"][20:])
+
+
+def test_gif_keeps_the_env_colours_exact(tmp_path):
+    rng = np.random.default_rng(2)
+    colours = np.array([[160, 205, 255], [130, 170, 140], [0, 115, 115], [240, 240, 240], [255, 0, 0], [250, 155, 40]], dtype=np.uint8)
+    truth = colours[rng.integers(0, len(colours), (12, 64, 64))]
+    pred = rng.integers(0, 256, (12, 64, 64, 3), dtype=np.uint8)  # a noisy prediction needs many colours
+    path = imagination.truth_vs_prediction_gif(truth, pred, 3, tmp_path / "a.gif")
+    scale, top = imagination.GIF_SCALE, imagination.LABEL_HEIGHT_PX
+    with Image.open(path) as gif:
+        for t in (0, 7, 11):
+            gif.seek(t)
+            frame = np.asarray(gif.convert("RGB"))
+            np.testing.assert_array_equal(frame[top::scale, : 64 * scale : scale][:64], truth[t])
