@@ -386,6 +386,8 @@ class DreamerV2Model(nn.Module):
         hyper: dict,
         generator: torch.Generator,
     ) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
+        """Actor and critic losses from an H-step imagination out of the (detached) start states
+        ``[N, ...]``; ``start_is_terminated_N`` sets disc_0 (official ``ActorCritic.train``)."""
         gamma = float(hyper["gamma"])
         horizon = int(hyper["horizon"])
         actor_grad = self._resolve_actor_grad(hyper["actor_grad"])
