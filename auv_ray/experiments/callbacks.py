@@ -1,21 +1,24 @@
 """RLlib callbacks of every sweep: task metrics per episode, thread limits, where a trial ran.
 
-Per finished episode the env runners log (means over the last ``window`` episodes, reported as
-``env_runners/<name>``): ``success_rate`` (goal without collision), ``collision_rate``,
-``progress_mean``, ``cross_track_error_m_mean`` and ``episode_length_mean``. World-model metrics
-of DreamerV2 come from its learner.
+Per finished episode the env runners log ``success_rate`` (goal without collision),
+``collision_rate``, ``progress_mean``, ``cross_track_error_m_mean`` and ``episode_length_mean``;
+RLlib reports them as ``env_runners/<name>``, the mean over the episodes that ended in that
+iteration (NaN when none did, like RLlib's own ``episode_return_mean``). World-model metrics of
+DreamerV2 come from its learner.
 
 Each training result also gets top-level keys that are safe to rank and stop on:
-``success_rate``, ``collision_rate`` and ``episode_return_mean`` carry the latest finite
-env-runner value forward through iterations in which no episode ended (they are NaN only before
-the first finished episode, which Tune ranks lowest), and ``node_id`` names the Ray node the
-trial ran on.
+``success_rate``, ``collision_rate`` and ``episode_return_mean`` are means over the most recent
+``RECENT_EPISODES`` (100) finished episodes, whole iterations weighted by their episode counts,
+so they are defined in iterations in which no episode ended and NaN only before the first one
+(Tune ranks NaN lowest); after a restore the window starts afresh. ``node_id`` names the Ray node
+the trial ran on.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from collections import deque
 from typing import Any
 
 from ray.rllib.callbacks.callbacks import RLlibCallback
@@ -33,6 +36,7 @@ EPISODE_METRICS = {
     "episode_length_mean": lambda o: float(o.length),
 }
 CARRIED_METRICS = ("success_rate", "collision_rate", "episode_return_mean")
+RECENT_EPISODES = 100
 TORCH_THREADS_ENV = "AUV_RAY_TORCH_THREADS"
 
 
@@ -48,19 +52,27 @@ def episode_metric_values(outcome: EpisodeOutcome) -> dict[str, float]:
     return {name: read(outcome) for name, read in EPISODE_METRICS.items()}
 
 
-def carry_forward(result: dict[str, Any], last: dict[str, float]) -> dict[str, float]:
-    """Top-level copies of ``result['env_runners'][CARRIED_METRICS]``, else the ``last`` values.
+class RecentEpisodeMeans:
+    """Means of ``CARRIED_METRICS`` over the most recent ``episodes`` finished episodes, built
+    from per-iteration means and episode counts (``env_runners/num_episodes``)."""
 
-    Returns the updated memory of the latest finite values; writes the keys into ``result``.
-    """
-    runner_results = result.get(ENV_RUNNER_RESULTS) or {}
-    memory = dict(last)
-    for key in CARRIED_METRICS:
-        value = runner_results.get(key)
-        if value is not None and math.isfinite(float(value)):
-            memory[key] = float(value)
-        result[key] = memory.get(key, math.nan)
-    return memory
+    def __init__(self, episodes: int = RECENT_EPISODES) -> None:
+        self.episodes = episodes
+        self._history: dict[str, deque[tuple[float, int]]] = {k: deque() for k in CARRIED_METRICS}
+
+    def update(self, result: dict[str, Any]) -> None:
+        """Add this iteration's means and write the recent means into ``result`` (top level)."""
+        runner_results = result.get(ENV_RUNNER_RESULTS) or {}
+        count = int(runner_results.get("num_episodes") or 0)
+        for key in CARRIED_METRICS:
+            history = self._history[key]
+            value = runner_results.get(key)
+            if count > 0 and value is not None and math.isfinite(float(value)):
+                history.append((float(value), count))
+                while sum(n for _, n in history) - history[0][1] >= self.episodes:
+                    history.popleft()
+            total = sum(n for _, n in history)
+            result[key] = sum(v * n for v, n in history) / total if total else math.nan
 
 
 class EnvMetricsCallback(RLlibCallback):
@@ -68,7 +80,7 @@ class EnvMetricsCallback(RLlibCallback):
 
     def __init__(self) -> None:
         super().__init__()
-        self._carried: dict[str, float] = {}
+        self._recent = RecentEpisodeMeans()
 
     def on_algorithm_init(self, *, algorithm, metrics_logger=None, **kwargs) -> None:
         limit_torch_threads()
@@ -90,7 +102,7 @@ class EnvMetricsCallback(RLlibCallback):
             metrics_logger.log_value(name, value, reduce="mean", window=window)
 
     def on_train_result(self, *, algorithm, metrics_logger=None, result, **kwargs) -> None:
-        self._carried = carry_forward(result, self._carried)
+        self._recent.update(result)
         result["node_id"] = _current_node_id()
 
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from auv_ray.experiments.callbacks import EnvMetricsCallback, carry_forward
+from auv_ray.experiments.callbacks import EnvMetricsCallback, RecentEpisodeMeans
 from auv_ray.experiments.episode_metrics import EpisodeTally
 
 
@@ -89,23 +89,30 @@ def test_empty_tally_has_nan_cross_track_error():
     assert math.isnan(EpisodeTally().outcome({}).mean_cross_track_error_m)
 
 
-def test_rates_are_carried_forward_across_iterations_without_episodes():
-    memory = carry_forward(result := {"env_runners": {}}, {})
+def _iteration(count, **means):
+    return {"env_runners": {"num_episodes": count, **means}}
+
+
+def test_recent_means_weight_iterations_and_survive_iterations_without_episodes():
+    recent = RecentEpisodeMeans(episodes=10)
+    recent.update(result := _iteration(0))
     assert math.isnan(result["success_rate"]) and math.isnan(result["collision_rate"])
-    memory = carry_forward(
-        result := {"env_runners": {"success_rate": 0.5, "collision_rate": 0.25}}, memory
-    )
+    recent.update(result := _iteration(4, success_rate=0.5, collision_rate=0.25))
     assert (result["success_rate"], result["collision_rate"]) == (0.5, 0.25)
-    memory = carry_forward(result := {"env_runners": {"success_rate": math.nan}}, memory)
-    assert (result["success_rate"], result["collision_rate"]) == (0.5, 0.25)
-    carry_forward(
-        result := {"env_runners": {"success_rate": 0.75, "episode_return_mean": -3.0}}, memory
+    recent.update(result := _iteration(0, success_rate=math.nan))  # no episode ended
+    assert result["success_rate"] == 0.5
+    recent.update(
+        result := _iteration(2, success_rate=1.0, collision_rate=0.0, episode_return_mean=-3.0)
     )
-    assert result["success_rate"] == 0.75 and result["episode_return_mean"] == -3.0
+    assert result["success_rate"] == pytest.approx((4 * 0.5 + 2 * 1.0) / 6)
+    assert result["episode_return_mean"] == -3.0
+    # the oldest iteration drops out once the newer ones hold the whole window
+    recent.update(result := _iteration(10, success_rate=0.0, collision_rate=1.0))
+    assert result["success_rate"] == 0.0 and result["collision_rate"] == 1.0
 
 
 def test_train_result_gets_rates_and_node_id():
     callback = EnvMetricsCallback()
-    result = {"env_runners": {"success_rate": 0.2, "collision_rate": 0.1}}
+    result = {"env_runners": {"num_episodes": 3, "success_rate": 0.2, "collision_rate": 0.1}}
     callback.on_train_result(algorithm=None, result=result)
-    assert result["success_rate"] == 0.2 and "node_id" in result
+    assert result["success_rate"] == pytest.approx(0.2) and "node_id" in result
