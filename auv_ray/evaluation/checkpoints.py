@@ -140,7 +140,7 @@ def find_checkpoints(path: str | Path, *, trials: str = "best") -> list[Checkpoi
     """
     if trials not in ("best", "all"):
         raise ValueError(f"trials must be 'best' or 'all', got '{trials}'")
-    root = Path(path).expanduser()
+    root = Path(path).expanduser().resolve()  # RLlib reads relative paths as URIs
     if not root.exists():
         raise CheckpointNotFoundError(f"checkpoint path does not exist: {root}")
     if is_algorithm_checkpoint(root):
