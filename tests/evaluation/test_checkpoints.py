@@ -87,3 +87,10 @@ def test_missing_and_foreign_paths_get_one_line_errors(tmp_path):
     with pytest.raises(CheckpointNotFoundError, match="not an RLlib checkpoint") as info:
         find_checkpoints(tmp_path / "foreign")
     assert "\n" not in str(info.value)
+
+
+def test_relative_paths_are_made_absolute(tmp_path, monkeypatch):
+    _trial(tmp_path / "sweep" / "ppo" / "PPO_a", {"checkpoint_000000": 0.2})
+    monkeypatch.chdir(tmp_path)
+    (info,) = find_checkpoints("sweep")
+    assert info.module_path.is_absolute() and info.module_path.is_dir()
