@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -21,6 +22,25 @@ def outcome_label(record: EpisodeRecord) -> str:
     if o.collision:
         return "collision"
     return "timeout / low return" if record.terminal_info.get("truncated") else "ended"
+
+
+VIEW_MARGIN_M = 150.0  # shown around the path and the track [m]; farther obstacles are cut off
+
+
+def _frame_path_and_track(ax, record: EpisodeRecord) -> None:
+    """Axis limits around the path and the track (moving vessels may be kilometres away)."""
+    parts = []
+    if record.scene is not None:
+        parts.append(record.scene.path_points_m)
+    if record.track_m is not None and len(record.track_m):
+        parts.append(record.track_m)
+    if not parts:
+        ax.autoscale_view()
+        return
+    points = np.concatenate(parts)
+    low, high = points.min(axis=0) - VIEW_MARGIN_M, points.max(axis=0) + VIEW_MARGIN_M
+    ax.set_xlim(low[1], high[1])  # east
+    ax.set_ylim(low[0], high[0])  # north
 
 
 def plot_trajectory(record: EpisodeRecord, path: Path) -> Path:
@@ -54,7 +74,7 @@ def plot_trajectory(record: EpisodeRecord, path: Path) -> Path:
     )
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.autoscale_view()
+    _frame_path_and_track(ax, record)
     ax.set_aspect("equal")
     ax.legend(loc="best", fontsize=7)
     fig.tight_layout()
