@@ -11,7 +11,9 @@ from typing import Any
 
 import numpy as np
 
-_NEEDED = ("config", "_reward_params", "_rangefinder", "_scene", "_navigation", "_reading")
+# Set by AUVEnv's constructor; ``_scene``, ``_navigation`` and ``_reading`` are refreshed by every
+# reset and step.
+_NEEDED = ("config", "_reward_params", "_rangefinder")
 
 
 class EnvProbe:
@@ -20,7 +22,7 @@ class EnvProbe:
     def __init__(self, env):
         self._env = env.unwrapped
         self._env_id = env.spec.id if env.spec is not None else type(self._env).__name__
-        missing = [name for name in _NEEDED[:3] if not hasattr(self._env, name)]
+        missing = [name for name in _NEEDED if not hasattr(self._env, name)]
         if missing:
             raise TypeError(f"{type(self._env).__name__} is not an auv_ray AUVEnv (lacks {', '.join(missing)})")
 

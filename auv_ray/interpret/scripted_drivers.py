@@ -29,6 +29,7 @@ from auv_ray.interpret.recording import EpisodeRecorder, EpisodeRecording
 COURSE_GAIN = 3.0  # turn command per rad of course error
 MIN_COURSE_SPEED_MPS = 0.2  # below this the course is taken from the heading
 
+# (state [6], velocity NED [m/s] [2], look-ahead unit vector NED [2], rangefinder reading, step) -> action [2]
 Driver = Callable[[np.ndarray, np.ndarray, np.ndarray, object, int], np.ndarray]
 
 

@@ -102,3 +102,8 @@ def test_loading_a_bad_recording_is_a_clear_error(tmp_path):
     (tmp_path / "text.npz").write_text("hello")
     with pytest.raises(ValueError, match="is not a recording .npz file"):
         load_recording(tmp_path / "text.npz")
+
+
+def test_play_refuses_an_env_that_is_not_auv_ray():
+    with pytest.raises(TypeError, match="is not an auv_ray AUVEnv"):
+        play(gym.make("CartPole-v1"), ScriptedKeys(["w"]))
