@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 from scipy import stats
 
@@ -26,9 +26,6 @@ class Estimate:
     ci_high: float
     n: int
     method: str  # "wilson" or "student-t"
-
-    def as_dict(self) -> dict[str, float | int | str]:
-        return asdict(self)
 
 
 def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> Estimate:

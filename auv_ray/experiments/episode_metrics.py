@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 
@@ -24,9 +24,6 @@ class EpisodeOutcome:
     mean_cross_track_error_m: float  # mean of |cross-track error| over the steps [m]
     length: int  # steps
     episode_return: float  # sum of raw rewards
-
-    def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 class EpisodeTally:

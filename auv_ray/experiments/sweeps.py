@@ -213,7 +213,7 @@ def _resolve_checkpoint(section: Any, where: str) -> CheckpointPolicy:
     return CheckpointPolicy(frequency=frequency, num_to_keep=keep, at_end=at_end)
 
 
-def _resolve_algorithm(name: str, section: Any, where: str) -> dict[str, Any]:
+def _resolve_algorithm(section: Any, where: str) -> dict[str, Any]:
     section = _check_keys(section, _ALGORITHM_KEYS, where)
     resolved = {}
     for key in _ALGORITHM_KEYS:
@@ -317,7 +317,7 @@ def resolve_sweep(
 
     experiments = []
     for algo in chosen:
-        section = _resolve_algorithm(algo, algorithm_sections[algo], f"{where}.algorithms.{algo}")
+        section = _resolve_algorithm(algorithm_sections[algo], f"{where}.algorithms.{algo}")
         _validate_env_config(env_id, section["env_config"], f"{where}.algorithms.{algo}.env_config")
         if num_env_runners is not None:
             section["env_runners"]["num_env_runners"] = num_env_runners
