@@ -44,9 +44,8 @@ class EpisodeJob:
 
 
 def _scene_of(env) -> Any:
-    """The env's latest Scene snapshot (AUVEnv keeps it after every step), or None."""
-    base = env.unwrapped
-    return getattr(base, "scene", None) or getattr(base, "_scene", None)
+    """The env's latest Scene snapshot (AUVEnv keeps it after every step), or None for other envs."""
+    return getattr(env.unwrapped, "scene", None)
 
 
 def run_job(job: EpisodeJob) -> list[EpisodeRecord]:

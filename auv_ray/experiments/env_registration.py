@@ -2,13 +2,13 @@
 
 RLlib finds envs by name through ``ray.tune.register_env``. The creator builds an :class:`AUVEnv`
 from RLlib's env config (an ``EnvContext``, a dict subclass): its keys are the env's config keys
-(``auv_ray.envs.config.default_config()``), plus an optional ``render_mode``. The creator seeds
-nothing; RLlib seeds each env through ``reset(seed=...)``. Registering does not start Ray.
+(``auv_ray.envs.config.default_config()``), plus an optional ``render_mode`` and the
+experiment-only ``fault_injection`` option (``auv_ray.experiments.fault_injection``). The creator
+seeds nothing; RLlib seeds each env through ``reset(seed=...)``. Registering does not start Ray.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -36,9 +36,13 @@ def registered_env_ids() -> list[str]:
 
 
 def register_rllib_envs() -> list[str]:
-    """``ray.tune.register_env(id, creator)`` for every id; returns the ids."""
-    from ray.tune import register_env
+    """``ray.tune.register_env(id, creator)`` for every id; returns the ids.
+
+    The creator is the sweeps' own (``environments.experiment_env_creator``), so one name never
+    maps to two different creators.
+    """
+    from auv_ray.experiments.environments import register_experiment_env
 
     for env_id in registered_env_ids():
-        register_env(env_id, functools.partial(create_env, env_id))
+        register_experiment_env(env_id)
     return registered_env_ids()

@@ -2,9 +2,9 @@
 fault injection.
 
 ``register_experiment_env(env_id)`` registers ``env_id`` with RLlib (``ray.tune.register_env``)
-under the same name, replacing the plain creator of ``env_registration``: this one also strips
-the experiment-only option ``fault_injection`` from the env config and wraps the env when the
-option is present.
+under the same name (``env_registration.register_rllib_envs`` does so for every auv_ray id). The
+creator strips the experiment-only option ``fault_injection`` from the env config and wraps the
+env when the option is present.
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-# Set by AUVEnv's constructor; ``_scene``, ``_navigation`` and ``_reading`` are refreshed by every
-# reset and step.
-_NEEDED = ("config", "_reward_params", "_rangefinder")
+# Public read-only views of AUVEnv; ``scene``, ``navigation`` and ``rangefinder_reading`` are
+# refreshed by every reset and step.
+_NEEDED = ("config", "reward_params", "rangefinder", "scene", "navigation", "rangefinder_reading")
 
 
 class EnvProbe:
@@ -33,16 +33,16 @@ class EnvProbe:
             "env_id": self._env_id,
             "seed": seed,
             "env_config": env.config,
-            "reward_params": dict(env._reward_params),
-            "ray_angles_body_rad": env._rangefinder.ray_angles_body_rad,
-            "path_points_m": env._scene.path_points_m,
+            "reward_params": dict(env.reward_params),
+            "ray_angles_body_rad": env.rangefinder.ray_angles_body_rad,
+            "path_points_m": env.scene.path_points_m,
         }
 
     def reward_inputs(self) -> tuple[np.ndarray, np.ndarray, Any]:
         """(velocity NED [m/s], look-ahead unit vector NED, rangefinder reading) of the last step."""
         env = self._env
         return (
-            np.array(env._scene.velocity_ned_mps, dtype=np.float64),
-            np.array(env._navigation.lookahead_unit_ned, dtype=np.float64),
-            env._reading,
+            np.array(env.scene.velocity_ned_mps, dtype=np.float64),
+            np.array(env.navigation.lookahead_unit_ned, dtype=np.float64),
+            env.rangefinder_reading,
         )

@@ -112,7 +112,7 @@ def make_driver(name: str, env) -> Driver:
     if name in simple:
         return simple[name]
     if name == "follow_then_ram":
-        finder = env.unwrapped._rangefinder
+        finder = env.unwrapped.rangefinder
         return follow_then_ram(RAM_AFTER_STEPS, finder.ray_angles_body_rad, finder.range_m)
     raise ValueError(f"unknown driver {name!r}; allowed: {', '.join([*simple, 'follow_then_ram'])}")
 
