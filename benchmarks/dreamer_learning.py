@@ -45,7 +45,7 @@ TASKS = {
     "pendulum": {
         "env": "Pendulum-v1",
         "env_config": {},
-        # DMC-proprio style (facts §1.13): identity rewards (Pendulum's −16..0 would saturate
+        # DMC-proprio style (official configs.yaml): identity rewards (Pendulum's −16..0 would saturate
         # under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, update every 5 steps.
         "training": {"reward_transform": "identity", "actor_entropy": 1e-4,
                      "world_model_lr": 3e-4, "actor_lr": 8e-5, "critic_lr": 8e-5,

@@ -15,7 +15,7 @@ algorithms:
     env_config:
       observation: {image: true, lidar: false, vector: false}   # 64x64 RGB ego image + 7 dense
     env_runners: {num_env_runners: 0, num_envs_per_env_runner: 1}
-    # Thesis Table 3.7 (dreamerv2 facts 1.13): one lr 1e-5 for all three networks, B = L = 50,
+    # Thesis Table 3.7: one lr 1e-5 for all three networks, B = L = 50,
     # H 15, prefill 50 000, gamma 0.995, lambda 0.95, free nats 1.0, KL scale 1.0, an update
     # every 10 env steps. Rewards squashed with tanh (thesis eq. 3.14).
     training:

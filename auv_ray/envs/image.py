@@ -2,7 +2,7 @@
 
 The picture covers ``view_m`` x ``view_m`` (320 m, 5 m per pixel at 64 px) centred on the own
 vessel, with the bow up and starboard to the right, whatever the heading. It shows, in gym-auv's
-exact colours and without anti-aliasing (thesis Table 3.2, facts §4.2): water, the path (1-px
+exact colours and without anti-aliasing (thesis Table 3.2, as gym-auv draws them): water, the path (1-px
 polyline), the own trail of the last ``trail_s`` seconds (one trail point per 1-s step), static
 obstacles (filled circles), vessel obstacles (filled hull polygons) and the own vessel.
 

@@ -4,7 +4,7 @@ Each driver maps the env's last reward inputs (velocity, look-ahead direction, r
 reading) and state to an action, like a human would with the keys of ``auv_ray.play``:
 
 - ``follow``: line-of-sight course control toward the look-ahead point (a = [1, k·χ̃], with the
-  course χ measured from the NED velocity; gym-auv facts §6's calibration controller);
+  course χ measured from the NED velocity; the controller that calibrates gym-auv's path following);
 - ``backwards``: the same controller aimed at the opposite direction (the Otter cannot reverse);
 - ``circle``: full thrust, full starboard turn;
 - ``still``: thrust off;

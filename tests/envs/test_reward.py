@@ -119,7 +119,7 @@ def test_colav_is_negligible_in_open_water():
 def test_angular_weights():
     w = angular_weights(RF.ray_angles_body_rad, 10.0)
     assert w[127] == 1.0 and w.argmax() == 127
-    assert w.sum() == pytest.approx(28.39, abs=0.01)  # facts: sum of weights for 256 rays
+    assert w.sum() == pytest.approx(28.39, abs=0.01)  # gym-auv's sum of weights for 256 rays
 
 
 def test_terms_sum_to_the_reward_and_scale_is_global():

@@ -5,7 +5,7 @@ This is the plain ``nn.Module`` that the RLlib learner and RLModule wrap. It wor
 (agent-facing, normalised to [−1, 1]) or ``Discrete`` action space (one-hot inside the model).
 A non-dict observation is handled as the single key ``"obs"``.
 
-Time alignment of one replayed row t (DreamerV2 official convention, facts §1.1)::
+Time alignment of one replayed row t (the official DreamerV2 convention)::
 
     env:        o_0 --a_0--> (r_1, o_1) --a_1--> (r_2, o_2) --a_2--> ... (r_T, o_T, terminated)
     row t:      t=0           t=1                 t=2                    t=T
@@ -62,7 +62,7 @@ SINGLE_OBS_KEY = "obs"
 #: Keys accepted in ``model_config`` besides the :class:`ModelSize` fields.
 MODEL_CONFIG_KEYS = ("model_size", "seed", "expl_noise", *MODEL_SIZE_FIELDS)
 
-#: Loss hyperparameters of :meth:`DreamerV2Model.compute_losses` (official defaults, facts §1.13).
+#: Loss hyperparameters of :meth:`DreamerV2Model.compute_losses` (official DreamerV2 defaults).
 DEFAULT_HYPER: dict = {
     "gamma": 0.99,  # discount γ (official 0.99; paper Table D.1 and thesis Table 3.7: 0.995)
     "lambda_": 0.95,  # λ of the λ-return (paper eq. 4)

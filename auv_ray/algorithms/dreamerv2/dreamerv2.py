@@ -1,6 +1,6 @@
 """DreamerV2 (Hafner et al., "Mastering Atari with Discrete World Models", ICLR 2021) on RLlib.
 
-``DreamerV2Config`` holds the hyperparameters (official configs.yaml defaults, facts §1.13;
+``DreamerV2Config`` holds the hyperparameters (official DreamerV2 configs.yaml defaults;
 paper Table D.1 and thesis Table 3.7 values are noted where they differ) and ``DreamerV2``
 runs the loop of the official ``train.py``:
 
@@ -70,7 +70,7 @@ class DreamerV2Config(AlgorithmConfig):
         self.model_size = "small"  # "nano" (tests) | "small" (CPU) | "thesis" (≈18 M params)
         self.model_overrides: dict = {}  # preset fields to override, e.g. {"deter": 64}
         self.expl_noise = 0.0  # official expl_noise 0.0: exploration by the actor's entropy only
-        # Replayed sequences, facts §1.12: dataset {batch: 16, length: 50} (paper D.1: B = L = 50).
+        # Replayed sequences, official configs.yaml: dataset {batch: 16, length: 50} (paper D.1: B = L = 50).
         self.batch_size_B = 16
         self.batch_length_L = 50
         self.horizon_H = 15  # imagination horizon H (paper §2.2, Table D.1)
@@ -86,15 +86,15 @@ class DreamerV2Config(AlgorithmConfig):
         # Per-head world-model loss scales (per obs key too, e.g. {"image": 1.0}); Atari uses
         # continue 5.0.
         self.loss_scales: dict = {"reward": 1.0, "continue": 1.0}
-        self.pred_continue = True  # discount head (facts §1.6); False uses γ everywhere
+        self.pred_continue = True  # discount head (official `pred_discount`); False uses γ everywhere
         self.reward_transform = "tanh"  # thesis eq. 3.14, official clip_rewards: tanh
-        # Actor, paper eq. 6: ρ: "auto" = reinforce for Discrete, dynamics for Box (facts
-        # §1.10); actor_grad_mix = dynamics weight of "both"; entropy η 2e-3 (Atari 1e-3,
+        # Actor, paper eq. 6: ρ: "auto" = reinforce for Discrete, dynamics for Box (official
+        # agent.py); actor_grad_mix = dynamics weight of "both"; entropy η 2e-3 (Atari 1e-3,
         # continuous control 1e-4).
         self.actor_grad = "auto"
         self.actor_grad_mix = 0.1
         self.actor_entropy = 2e-3
-        # Optimisers, facts §1.11: Adam ε 1e-5, global-norm clip 100 each, decoupled weight
+        # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each, decoupled weight
         # decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4; thesis: 1e-5 all).
         self.world_model_lr = 1e-4
         self.actor_lr = 8e-5
@@ -102,9 +102,9 @@ class DreamerV2Config(AlgorithmConfig):
         self.adam_eps = 1e-5
         self.grad_clip_norm = 100.0
         self.weight_decay = 1e-6
-        self.slow_critic_update = 100  # hard copy every 100 updates (paper §2.2, facts §1.9)
+        self.slow_critic_update = 100  # hard copy every 100 updates (paper §2.2)
         self.max_consecutive_nonfinite = 10
-        # Schedule, facts §1.12: prefill 10000 random steps (thesis 50000), then one update every
+        # Schedule, official `train.py`: prefill 10000 random steps (thesis 50000), then one update every
         # train_every = 5 env steps (thesis 10). training_ratio (replayed rows per env step)
         # replaces train_every when set; setting both is an error.
         self.prefill_steps = 10_000

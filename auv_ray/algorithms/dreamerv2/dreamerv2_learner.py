@@ -1,6 +1,6 @@
 """DreamerV2 Learner: three isolated Adam optimisers, finite-checks, slow-critic copies.
 
-Per update (facts §1.11, official ``common/tfutils.py::Optimizer``):
+Per update (official ``common/tfutils.py::Optimizer``):
 
 * ``world_model``, ``actor`` and ``critic`` each have their own Adam (ε = 1e-5), and each
   optimiser's gradients come from its own loss only: ``backward(inputs=params)`` per loss,

@@ -1,6 +1,6 @@
 """Episode replay for DreamerV2: stores whole episodes, samples ``[B, L]`` windows.
 
-Rows are stored in the DreamerV2 alignment (facts §1.1), one row per observation::
+Rows are stored in the official DreamerV2 alignment, one row per observation::
 
     env:        o_0 --a_0--> o_1 --a_1--> o_2 ... --a_{n-1}--> o_n (terminated or truncated)
     row t:      obs_t,  prev_action a_{t-1} (zeros at t=0),  reward r_{t-1} (0 at t=0)
@@ -227,7 +227,7 @@ class DreamerReplayBuffer:
                 next_index = int(np.searchsorted(ends, self._rng.integers(self._num_rows), side="right"))
                 flat = int(ends[next_index] - lengths[next_index])
         # A window start row is always a fresh start: its previous action and reward belong to
-        # the unseen past, so they are zeroed like at an episode start (facts §1.2, obs_step).
+        # the unseen past, so they are zeroed like at an episode start (official ``obs_step``).
         prev_actions_B_L[is_first_B_L > 0] = 0.0
         rewards_B_L[is_first_B_L > 0] = 0.0
         batch_obs = obs if self._obs_is_dict else obs[""]
