@@ -186,6 +186,9 @@ def test_evaluate_rejects_a_foreign_path(tmp_path, capsys):
 def _long_ppo_sweep(tmp_path: Path) -> Path:
     def edit(raw):
         del raw["algorithms"]["dreamerv2"]
+        # Iterations of at least 4 s, so that on a fast, idle machine the signal still lands
+        # while most of the 6 iterations are left (PPO's smoke iteration alone takes < 1 s).
+        raw["algorithms"]["ppo"]["reporting"] = {"min_time_s_per_iteration": 4}
         raw["checkpoint"] = {"frequency": 1, "num_to_keep": 50, "at_end": True}
         raw["budgets"]["quick"]["stop"] = {"training_iteration": 6}
 
