@@ -113,23 +113,31 @@ def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, flo
     return float(np.mean(returns)), float(np.mean(successes))
 
 
-def plot(rows: list[dict], path: Path, title: str) -> None:
+def plot(rows: list[dict], path: Path, title: str, target: tuple[str, float]) -> None:
+    """The curve of the task's target metric (with its threshold) beside the training return."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    metric, threshold = target
     steps = [r["env_steps"] for r in rows]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     axes[0].plot(steps, [r["eval_return_mean"] for r in rows], "o-", label="eval (greedy)")
     axes[0].plot(steps, [r["train_return_mean"] for r in rows], ".-", alpha=0.6, label="train")
     axes[0].set_xlabel("env steps")
     axes[0].set_ylabel("mean return")
-    axes[0].legend()
-    axes[1].plot(steps, [r["eval_success_rate"] for r in rows], "o-")
     axes[1].set_xlabel("env steps")
-    axes[1].set_ylabel("success rate")
-    axes[1].set_ylim(-0.05, 1.05)
+    if metric == "eval_return_mean":
+        axes[0].axhline(threshold, color="k", ls="--", lw=1, label=f"target {threshold:g}")
+        axes[1].plot(steps, [r["wm_loss"] for r in rows], "o-")
+        axes[1].set_ylabel("world-model loss")
+    else:
+        axes[1].plot(steps, [r[metric] for r in rows], "o-")
+        axes[1].axhline(threshold, color="k", ls="--", lw=1)
+        axes[1].set_ylabel(metric.removeprefix("eval_").replace("_", " "))
+        axes[1].set_ylim(-0.05, 1.05)
+    axes[0].legend()
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -188,7 +196,7 @@ def main() -> None:
                 writer = csv.DictWriter(f, fieldnames=COLUMNS)
                 writer.writeheader()
                 writer.writerows(rows)
-            plot(rows, png_path, title)
+            plot(rows, png_path, title, (metric, threshold))
             if first_pass is None and row[metric] >= threshold:
                 first_pass = env_steps
                 print(f"TARGET {metric} >= {threshold} first passed at {env_steps} env steps",
