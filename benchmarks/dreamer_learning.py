@@ -32,7 +32,6 @@ import numpy as np  # noqa: E402
 import ray  # noqa: E402
 import torch  # noqa: E402
 from ray.rllib.core import DEFAULT_MODULE_ID  # noqa: E402
-from ray.rllib.core.columns import Columns  # noqa: E402
 from ray.tune import register_env  # noqa: E402
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
@@ -87,25 +86,17 @@ def build_config(task: dict, args) -> DreamerV2Config:
 
 
 def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, float]:
-    """Greedy stateful rollouts: (mean return, success rate)."""
+    """Greedy stateful rollouts, as ``python -m auv_ray.evaluate`` acts: (mean return, success rate)."""
+    from auv_ray.evaluation.policy import ModulePolicy
+
+    policy = ModulePolicy(module, env.action_space)
     returns, successes = [], []
     for k in range(episodes):
         obs, _ = env.reset(seed=seed + k)
-        state = {name: v.unsqueeze(0) for name, v in module.get_initial_state().items()}
-        is_first, done, total, info = torch.ones(1), False, 0.0, {}
+        policy.reset(seed + k)
+        done, total, info = False, 0.0, {}
         while not done:
-            if isinstance(obs, dict):
-                batch_obs = {name: torch.as_tensor(v).unsqueeze(0) for name, v in obs.items()}
-            else:
-                batch_obs = torch.as_tensor(obs).unsqueeze(0)
-            out = module.forward_inference(
-                {Columns.OBS: batch_obs, Columns.STATE_IN: state, "is_first": is_first}
-            )
-            action = out[Columns.ACTIONS][0].numpy()
-            low, high = env.action_space.low, env.action_space.high
-            env_action = low + (action + 1.0) * 0.5 * (high - low)  # RLlib's unsquash
-            obs, reward, terminated, truncated, info = env.step(env_action)
-            state, is_first = out[Columns.STATE_OUT], torch.zeros(1)
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
             total += float(reward)
             done = terminated or truncated
         returns.append(total)
