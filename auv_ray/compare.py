@@ -105,11 +105,22 @@ def plot_learning_curves(groups: dict[str, list[TrialCurves]], path: Path, title
             ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
         if metric == "success_rate":
             low, high = PUBLISHED["meyer_ppo"]["success_rate_range"]
-            ax.axhspan(low, high, color="grey", alpha=0.15, label=PUBLISHED["meyer_ppo"]["label"] + " (84–100 %)")
+            ax.axhspan(
+                low,
+                high,
+                color="grey",
+                alpha=0.15,
+                label=PUBLISHED["meyer_ppo"]["label"] + " (84–100 %)",
+            )
         if metric in ("success_rate", "collision_rate"):
             value = PUBLISHED["thesis_dreamerv2"][metric]
-            ax.axhline(value, color="black", linestyle="--", linewidth=1.0,
-                       label=f"{PUBLISHED['thesis_dreamerv2']['label']} ({100 * value:.1f} %)")
+            ax.axhline(
+                value,
+                color="black",
+                linestyle="--",
+                linewidth=1.0,
+                label=f"{PUBLISHED['thesis_dreamerv2']['label']} ({100 * value:.1f} %)",
+            )
             ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("env steps")
         ax.set_ylabel(ylabel)
@@ -132,7 +143,10 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
             mean, low, high = mean_ci95(values)
             if metric in RATE_METRICS:  # a rate's interval cannot leave [0, 1]
                 low, high = (min(max(b, 0.0), 1.0) if math.isfinite(b) else b for b in (low, high))
-            elif metric in ("env_steps", "time_total_s"):  # nor can a count or a duration go below 0
+            elif metric in (
+                "env_steps",
+                "time_total_s",
+            ):  # nor can a count or a duration go below 0
                 low = max(low, 0.0) if math.isfinite(low) else low
             n = sum(math.isfinite(v) for v in values)
             entry[metric] = {"mean": mean, "ci95_low": low, "ci95_high": high, "n": n}
@@ -177,7 +191,10 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for algorithm, entry in summary["algorithms"].items():
-        entry = {k: ({**v, "of": entry["n_trials"]} if isinstance(v, dict) else v) for k, v in entry.items()}
+        entry = {
+            k: ({**v, "of": entry["n_trials"]} if isinstance(v, dict) else v)
+            for k, v in entry.items()
+        }
         lines.append(
             f"| {algorithm} | {entry['n_trials']} | {_pct(entry['success_rate'])} | "
             f"{_pct(entry['collision_rate'])} | {_num(entry['episode_return'])} | "
@@ -188,7 +205,9 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
         f"| *published: Brudeli 2023 DreamerV2* | 1 | *{100 * thesis['success_rate']:.1f} %* | "
         f"*{100 * thesis['collision_rate']:.1f} %* | – | *1.3 M* | – |"
     )
-    lines.append("| *published: Meyer et al. PPO (static obstacles)* | – | *84–100 %* | – | – | – | – |")
+    lines.append(
+        "| *published: Meyer et al. PPO (static obstacles)* | – | *84–100 %* | – | – | – | – |"
+    )
     lines += [
         "",
         "Published rows are the papers' numbers (thesis: 500 evaluation episodes of one run), not this sweep's.",
@@ -219,7 +238,9 @@ def run(results_dir: str | Path, out_dir: str | Path | None = None) -> dict:
     groups = group_by_algorithm(trials)
     out = Path(out_dir) if out_dir is not None else results_dir / "comparison"
     out.mkdir(parents=True, exist_ok=True)
-    plot_learning_curves(groups, out / "learning_curves.png", f"Learning curves: {results_dir.name}")
+    plot_learning_curves(
+        groups, out / "learning_curves.png", f"Learning curves: {results_dir.name}"
+    )
     summary = summarise(groups)
     (out / "comparison.md").write_text(markdown_report(summary, results_dir))
     (out / "comparison.json").write_text(json.dumps(summary, indent=2, default=str))
@@ -227,9 +248,14 @@ def run(results_dir: str | Path, out_dir: str | Path | None = None) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m auv_ray.compare", description="Compare algorithms over a finished Tune sweep.")
+    parser = argparse.ArgumentParser(
+        prog="python -m auv_ray.compare",
+        description="Compare algorithms over a finished Tune sweep.",
+    )
     parser.add_argument("results_dir", help="the sweep's results folder, e.g. results/seeds")
-    parser.add_argument("--out", default=None, help="output folder (default: RESULTS_DIR/comparison)")
+    parser.add_argument(
+        "--out", default=None, help="output folder (default: RESULTS_DIR/comparison)"
+    )
     return parser
 
 

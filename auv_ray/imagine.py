@@ -67,7 +67,9 @@ def load_world_model(module_path: Path):
 
     module = RLModule.from_checkpoint(str(module_path))
     if not isinstance(module, DreamerV2TorchRLModule):
-        raise CheckpointError(f"{module_path} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint")
+        raise CheckpointError(
+            f"{module_path} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint"
+        )
     module.eval()
     return module.model
 
@@ -129,7 +131,11 @@ def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.n
 
 
 def write_episode(
-    out_dir: Path, window: EpisodeWindow, predicted: dict[str, np.ndarray], context: int, dense_names
+    out_dir: Path,
+    window: EpisodeWindow,
+    predicted: dict[str, np.ndarray],
+    context: int,
+    dense_names,
 ) -> dict[str, np.ndarray]:
     """All per-episode pictures and the error CSV; returns the per-step errors."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -141,7 +147,9 @@ def write_episode(
     imagination.write_errors_csv(errors, context, out_dir / "errors.csv")
     if true_images is not None and pred_images is not None:
         imagination.image_strip(true_images, pred_images, context, out_dir / "strip.png")
-        imagination.truth_vs_prediction_gif(true_images, pred_images, context, out_dir / "truth_vs_prediction.gif")
+        imagination.truth_vs_prediction_gif(
+            true_images, pred_images, context, out_dir / "truth_vs_prediction.gif"
+        )
     if true_dense is not None and pred_dense is not None:
         imagination.dense_plot(true_dense, pred_dense, context, dense_names, out_dir / "dense.png")
     return errors
@@ -158,7 +166,9 @@ def run(
 ) -> dict[str, Any]:
     """The whole tool as a function; returns the horizon summary it writes."""
     if context < 1 or horizon < 1 or episodes < 1:
-        raise ValueError(f"context, horizon and episodes must be >= 1, got {context}, {horizon}, {episodes}")
+        raise ValueError(
+            f"context, horizon and episodes must be >= 1, got {context}, {horizon}, {episodes}"
+        )
     import gymnasium as gym
     import torch
 
@@ -177,27 +187,52 @@ def run(
         for episode in range(episodes):
             window = run_episode(env, model, seed + episode, context + horizon)
             if len(window.actions) <= context:
-                logger.warning("episode %d ended after %d steps, before imagination began; skipped", episode, len(window.actions))
+                logger.warning(
+                    "episode %d ended after %d steps, before imagination began; skipped",
+                    episode,
+                    len(window.actions),
+                )
                 continue
             predicted = imagine_window(model, window, context)
-            all_errors.append(write_episode(out / f"episode_{episode}", window, predicted, context, DENSE_FEATURE_NAMES))
+            all_errors.append(
+                write_episode(
+                    out / f"episode_{episode}", window, predicted, context, DENSE_FEATURE_NAMES
+                )
+            )
     finally:
         env.close()
     if not all_errors:
-        raise ValueError(f"every episode ended within the {context}-step context; nothing was imagined")
+        raise ValueError(
+            f"every episode ended within the {context}-step context; nothing was imagined"
+        )
     summary = imagination.horizon_summary(all_errors, context)
     imagination.write_summary_csv(summary, out / "error_vs_horizon.csv")
     imagination.plot_summary(summary, context, out / "error_vs_horizon.png")
-    (out / "summary.md").write_text(imagination.summary_markdown(summary, context, str(checkpoint.path)))
+    (out / "summary.md").write_text(
+        imagination.summary_markdown(summary, context, str(checkpoint.path))
+    )
     return summary
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m auv_ray.imagine", description="World-model predictions against reality, as pictures.")
-    parser.add_argument("--checkpoint", required=True, help="DreamerV2 checkpoint (algorithm, trial or module folder)")
-    parser.add_argument("--env", default=None, help="env id (default: the one the checkpoint was trained on)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 (episode K uses seed + K)")
-    parser.add_argument("--context", type=int, default=5, help="real steps observed before imagining (thesis: 5)")
+    parser = argparse.ArgumentParser(
+        prog="python -m auv_ray.imagine",
+        description="World-model predictions against reality, as pictures.",
+    )
+    parser.add_argument(
+        "--checkpoint",
+        required=True,
+        help="DreamerV2 checkpoint (algorithm, trial or module folder)",
+    )
+    parser.add_argument(
+        "--env", default=None, help="env id (default: the one the checkpoint was trained on)"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of episode 0 (episode K uses seed + K)"
+    )
+    parser.add_argument(
+        "--context", type=int, default=5, help="real steps observed before imagining (thesis: 5)"
+    )
     parser.add_argument("--horizon", type=int, default=45, help="imagined steps (thesis: 45)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes to picture")
     parser.add_argument("--out", default="outputs/imagine", help="output folder")
@@ -207,8 +242,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        run(args.checkpoint, args.env, args.seed, args.context, args.horizon, args.episodes, args.out)
-    except (FileNotFoundError, ValueError) as error:  # CheckpointError and CheckpointNotFoundError too
+        run(
+            args.checkpoint,
+            args.env,
+            args.seed,
+            args.context,
+            args.horizon,
+            args.episodes,
+            args.out,
+        )
+    except (
+        FileNotFoundError,
+        ValueError,
+    ) as error:  # CheckpointError and CheckpointNotFoundError too
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"pictures and summary: {Path(args.out) / 'summary.md'}")

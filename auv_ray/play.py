@@ -139,7 +139,9 @@ class PlayWindow:
 
     def show(self, frame_HxWx3: np.ndarray, lines: list[str]) -> None:
         pygame = self._pygame
-        surface = pygame.surfarray.make_surface(np.ascontiguousarray(frame_HxWx3.transpose(1, 0, 2)))
+        surface = pygame.surfarray.make_surface(
+            np.ascontiguousarray(frame_HxWx3.transpose(1, 0, 2))
+        )
         self._screen.fill((20, 30, 45))
         self._screen.blit(surface, (0, 0))
         y_px = 10
@@ -159,9 +161,15 @@ class PlayWindow:
         self._pygame.display.quit()
 
 
-def hud_lines(step: int, action: np.ndarray, reward: float, episode_return: float, info: dict, saving: bool) -> list[str]:
+def hud_lines(
+    step: int, action: np.ndarray, reward: float, episode_return: float, info: dict, saving: bool
+) -> list[str]:
     """The panel text: keys, action, reward terms live, episode numbers."""
-    lines = list(KEY_HELP) + ["", f"step {step}", f"action thrust {action[0]:+.0f} turn {action[1]:+.0f}"]
+    lines = list(KEY_HELP) + [
+        "",
+        f"step {step}",
+        f"action thrust {action[0]:+.0f} turn {action[1]:+.0f}",
+    ]
     lines.append(f"reward {reward:+.3f}")
     for name, value in info.get("reward_terms", {}).items():
         lines.append(f"  {name:<10} {value:+.3f}")
@@ -178,7 +186,9 @@ def hud_lines(step: int, action: np.ndarray, reward: float, episode_return: floa
 
 def recording_path(base: Path, episode_index: int) -> Path:
     """``FILE.npz`` for episode 0, ``FILE_k.npz`` for episode k."""
-    return base if episode_index == 0 else base.with_name(f"{base.stem}_{episode_index}{base.suffix}")
+    return (
+        base if episode_index == 0 else base.with_name(f"{base.stem}_{episode_index}{base.suffix}")
+    )
 
 
 def play(
@@ -219,20 +229,33 @@ def play(
             episode_return += float(reward)
             step += 1
             if window is not None:
-                window.show(env.render(), hud_lines(step, action, float(reward), episode_return, info, saving))
+                window.show(
+                    env.render(),
+                    hud_lines(step, action, float(reward), episode_return, info, saving),
+                )
         if step > 0:
-            recordings.append(recorder.finish(terminated, truncated, meta={"episode_index": episode}))
+            recordings.append(
+                recorder.finish(terminated, truncated, meta={"episode_index": episode})
+            )
             logger.info("episode %d: %d steps, return %.1f", episode, step, episode_return)
         episode += 1
     return recordings
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m auv_ray.play", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m auv_ray.play", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--env", default="auv_ray/MovingObstacles-v0", help="environment id")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k uses seed + k)")
-    parser.add_argument("--record", default=None, metavar="FILE.npz", help="write each episode as a recording")
-    parser.add_argument("--fps", type=int, default=10, help="simulation steps per wall-clock second (1 step = 1 s)")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of the first episode (episode k uses seed + k)"
+    )
+    parser.add_argument(
+        "--record", default=None, metavar="FILE.npz", help="write each episode as a recording"
+    )
+    parser.add_argument(
+        "--fps", type=int, default=10, help="simulation steps per wall-clock second (1 step = 1 s)"
+    )
     parser.add_argument("--episodes", type=int, default=None, help="stop after this many episodes")
     return parser
 
@@ -257,7 +280,12 @@ def main(argv: list[str] | None = None) -> int:
         logger.warning("SDL_VIDEODRIVER=dummy: no window will appear and the keyboard is not read")
     try:
         recordings = play(
-            env, PygameKeys(), seed=args.seed, window=window, max_episodes=args.episodes, saving=args.record is not None
+            env,
+            PygameKeys(),
+            seed=args.seed,
+            window=window,
+            max_episodes=args.episodes,
+            saving=args.record is not None,
         )
     finally:
         window.close()
@@ -265,7 +293,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.record is not None:
         for index, recording in enumerate(recordings):
             path = recording.save(recording_path(Path(args.record), index))
-            print(f"recorded {recording.n_steps} steps, return {recording.episode_return:.1f} -> {path}")
+            print(
+                f"recorded {recording.n_steps} steps, return {recording.episode_return:.1f} -> {path}"
+            )
     return 0
 
 

@@ -98,7 +98,9 @@ def evaluate_recordings(
     results: list[TrajectoryResult] = []
     used: list[dict[str, float]] = []
     for path, recording in recordings:
-        params = resolve_reward_params(base=recording.reward_params, preset=preset, overrides=overrides)
+        params = resolve_reward_params(
+            base=recording.reward_params, preset=preset, overrides=overrides
+        )
         used.append(params)
         rewards_T, _, _ = recompute_rewards(recording, params)
         features = trajectory_features(
@@ -180,7 +182,11 @@ def markdown_report(
     if params is not None:
         lines.append("")
         lines.append(", ".join(f"`{k}={v:g}`" for k, v in sorted(params.items())))
-    lines += ["", "## Eq. 3.16: R(backwards) < R(circle) ≈ R(still) < 0 < R(progress) < R(success)", ""]
+    lines += [
+        "",
+        "## Eq. 3.16: R(backwards) < R(circle) ≈ R(still) < 0 < R(progress) < R(success)",
+        "",
+    ]
     if violated:
         lines.append("**Violated:** " + "; ".join(_check_text(c) for c in violated) + ".")
     elif unchecked and len(unchecked) == len(checks):
@@ -189,14 +195,28 @@ def markdown_report(
         lines.append("**Holds** for every pair that could be checked.")
     if unchecked:
         lines.append("")
-        lines.append("Not checked (a class without trajectories): " + ", ".join(c.label for c in unchecked) + ".")
+        lines.append(
+            "Not checked (a class without trajectories): "
+            + ", ".join(c.label for c in unchecked)
+            + "."
+        )
     lines += ["", "| relation | status | left | right |", "|---|---|---|---|"]
     for check in checks:
-        lines.append(f"| {check.label} | {check.status} | {_fmt(check.left_value)} | {_fmt(check.right_value)} |")
-    lines += ["", "## Classes", "", "| class | n | mean return | min | max |", "|---|---|---|---|---|"]
+        lines.append(
+            f"| {check.label} | {check.status} | {_fmt(check.left_value)} | {_fmt(check.right_value)} |"
+        )
+    lines += [
+        "",
+        "## Classes",
+        "",
+        "| class | n | mean return | min | max |",
+        "|---|---|---|---|---|",
+    ]
     for name, values in returns_by_class(results).items():
         if values:
-            lines.append(f"| {name} | {len(values)} | {np.mean(values):.1f} | {min(values):.1f} | {max(values):.1f} |")
+            lines.append(
+                f"| {name} | {len(values)} | {np.mean(values):.1f} | {min(values):.1f} | {max(values):.1f} |"
+            )
         else:
             lines.append(f"| {name} | 0 | – | – | – |")
     lines += [
@@ -257,8 +277,14 @@ def run(
         params_label += " with " + ", ".join(f"`{k}={v:g}`" for k, v in overrides.items())
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    plot_cumulative_rewards(results, f"Cumulative reward per trajectory ({params_label.replace('`', '')})", out / "cumulative_rewards.png")
-    (out / "reward_tuning.md").write_text(markdown_report(results, checks, params, params_label, rule))
+    plot_cumulative_rewards(
+        results,
+        f"Cumulative reward per trajectory ({params_label.replace('`', '')})",
+        out / "cumulative_rewards.png",
+    )
+    (out / "reward_tuning.md").write_text(
+        markdown_report(results, checks, params, params_label, rule)
+    )
     report = {
         "params": params,
         "params_label": params_label,
@@ -280,22 +306,51 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m auv_ray.reward_tuning",
         description="Recompute rewards of recorded trajectories and check thesis eq. 3.16.",
     )
-    parser.add_argument("recordings", nargs="*", help="recording .npz files or folders (default: the shipped recordings)")
-    parser.add_argument("--preset", default=None, help="reward preset to evaluate (default: each recording's own parameters)")
-    parser.add_argument("--set", dest="assignments", action="extend", nargs="+", default=[], metavar="KEY=VALUE", help="override reward parameters, e.g. --set gamma_x=0.2 lambda_=0.6")
+    parser.add_argument(
+        "recordings",
+        nargs="*",
+        help="recording .npz files or folders (default: the shipped recordings)",
+    )
+    parser.add_argument(
+        "--preset",
+        default=None,
+        help="reward preset to evaluate (default: each recording's own parameters)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="assignments",
+        action="extend",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override reward parameters, e.g. --set gamma_x=0.2 lambda_=0.6",
+    )
     parser.add_argument("--out", default="outputs/reward_tuning", help="output folder")
-    parser.add_argument("--approx-rel-tol", type=float, default=0.5, help="relative tolerance of R(circle) ≈ R(still)")
+    parser.add_argument(
+        "--approx-rel-tol",
+        type=float,
+        default=0.5,
+        help="relative tolerance of R(circle) ≈ R(still)",
+    )
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        report = run(args.recordings, args.preset, args.assignments, args.out, approx_rel_tol=args.approx_rel_tol)
+        report = run(
+            args.recordings,
+            args.preset,
+            args.assignments,
+            args.out,
+            approx_rel_tol=args.approx_rel_tol,
+        )
     except (FileNotFoundError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    verdict = "holds" if report["ordering_holds"] else "VIOLATED: " + "; ".join(report["violations"])
+    verdict = (
+        "holds" if report["ordering_holds"] else "VIOLATED: " + "; ".join(report["violations"])
+    )
     print(f"eq. 3.16 {verdict}. Report: {Path(args.out) / 'reward_tuning.md'}")
     return 0
 

@@ -46,23 +46,42 @@ TASKS = {
         "env_config": {},
         # DMC-proprio style (official configs.yaml): identity rewards (Pendulum's −16..0 would saturate
         # under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, update every 5 steps.
-        "training": {"reward_transform": "identity", "actor_entropy": 1e-4,
-                     "world_model_lr": 3e-4, "actor_lr": 8e-5, "critic_lr": 8e-5,
-                     "prefill_steps": 1000},
+        "training": {
+            "reward_transform": "identity",
+            "actor_entropy": 1e-4,
+            "world_model_lr": 3e-4,
+            "actor_lr": 8e-5,
+            "critic_lr": 8e-5,
+            "prefill_steps": 1000,
+        },
         "target": ("eval_return_mean", -400.0),
     },
     "path_following": {
         "env": PATH_FOLLOWING,
         "env_config": DENSE_ONLY,
-        "training": {"reward_transform": "tanh", "actor_entropy": 1e-4,
-                     "world_model_lr": 3e-4, "actor_lr": 8e-5, "critic_lr": 8e-5,
-                     "gamma": 0.995, "prefill_steps": 5000},
+        "training": {
+            "reward_transform": "tanh",
+            "actor_entropy": 1e-4,
+            "world_model_lr": 3e-4,
+            "actor_lr": 8e-5,
+            "critic_lr": 8e-5,
+            "gamma": 0.995,
+            "prefill_steps": 5000,
+        },
         "target": ("eval_success_rate", 0.9),
     },
 }
 
-COLUMNS = ("env_steps", "wall_s", "updates", "eval_return_mean", "eval_success_rate",
-           "train_return_mean", "wm_loss", "actor_entropy")
+COLUMNS = (
+    "env_steps",
+    "wall_s",
+    "updates",
+    "eval_return_mean",
+    "eval_success_rate",
+    "train_return_mean",
+    "wm_loss",
+    "actor_entropy",
+)
 
 
 def _make_path_following(env_config):
@@ -72,9 +91,14 @@ def _make_path_following(env_config):
 
 
 def build_config(task: dict, args) -> DreamerV2Config:
-    training = {"model_size": args.size, "batch_size_B": args.batch_size,
-                "batch_length_L": args.batch_length, "horizon_H": 15,
-                "train_every": args.train_every, **task["training"]}
+    training = {
+        "model_size": args.size,
+        "batch_size_B": args.batch_size,
+        "batch_length_L": args.batch_length,
+        "horizon_H": 15,
+        "train_every": args.train_every,
+        **task["training"],
+    }
     return (
         DreamerV2Config()
         .environment(task["env"], env_config=task["env_config"])
@@ -143,7 +167,9 @@ def main() -> None:
     parser.add_argument("--batch-size", type=int, default=16)
     parser.add_argument("--batch-length", type=int, default=50)
     parser.add_argument("--train-every", type=int, default=5)
-    parser.add_argument("--eval-every", type=int, default=1000, help="env steps between evaluations")
+    parser.add_argument(
+        "--eval-every", type=int, default=1000, help="env steps between evaluations"
+    )
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--max-env-steps", type=int, default=100_000)
     parser.add_argument("--max-minutes", type=float, default=60.0)
@@ -158,8 +184,11 @@ def main() -> None:
     ray.init(num_cpus=2, include_dashboard=False)
     register_env(PATH_FOLLOWING, _make_path_following)
     algo = build_config(task, args).build_algo()
-    eval_env = (_make_path_following(task["env_config"]) if task["env"] == PATH_FOLLOWING
-                else gym.make(task["env"]))
+    eval_env = (
+        _make_path_following(task["env_config"])
+        if task["env"] == PATH_FOLLOWING
+        else gym.make(task["env"])
+    )
     metric, threshold = task["target"]
     rows, first_pass, start = [], None, time.time()
     title = f"DreamerV2 {args.size} on {task['env']} (B={args.batch_size}, L={args.batch_length})"
@@ -167,8 +196,9 @@ def main() -> None:
         while True:
             result = algo.train()
             env_steps = int(result["num_env_steps_total"])
-            eval_return, success = evaluate(algo.get_module(DEFAULT_MODULE_ID), eval_env,
-                                            args.eval_episodes, seed=10_000)
+            eval_return, success = evaluate(
+                algo.get_module(DEFAULT_MODULE_ID), eval_env, args.eval_episodes, seed=10_000
+            )
             learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
             row = {
                 "env_steps": env_steps,
@@ -176,13 +206,20 @@ def main() -> None:
                 "updates": int(result["num_updates_lifetime"]),
                 "eval_return_mean": eval_return,
                 "eval_success_rate": success,
-                "train_return_mean": float(result["env_runners"].get("episode_return_mean", math.nan)),
+                "train_return_mean": float(
+                    result["env_runners"].get("episode_return_mean", math.nan)
+                ),
                 "wm_loss": float(learner.get("wm/loss", math.nan)),
                 "actor_entropy": float(learner.get("actor/entropy", math.nan)),
             }
             rows.append(row)
-            print(" ".join(f"{k}={row[k]:.4g}" if isinstance(row[k], float) else f"{k}={row[k]}"
-                           for k in COLUMNS), flush=True)
+            print(
+                " ".join(
+                    f"{k}={row[k]:.4g}" if isinstance(row[k], float) else f"{k}={row[k]}"
+                    for k in COLUMNS
+                ),
+                flush=True,
+            )
             with csv_path.open("w", newline="") as f:
                 writer = csv.DictWriter(f, fieldnames=COLUMNS)
                 writer.writeheader()
@@ -190,18 +227,26 @@ def main() -> None:
             plot(rows, png_path, title, (metric, threshold))
             if first_pass is None and row[metric] >= threshold:
                 first_pass = env_steps
-                print(f"TARGET {metric} >= {threshold} first passed at {env_steps} env steps",
-                      flush=True)
+                print(
+                    f"TARGET {metric} >= {threshold} first passed at {env_steps} env steps",
+                    flush=True,
+                )
             if env_steps >= args.max_env_steps or time.time() - start > 60 * args.max_minutes:
                 break
     finally:
         algo.stop()
         ray.shutdown()
     best = max(r[metric] for r in rows)
-    status = (f"first passed at {first_pass} env steps" if first_pass is not None
-              else f"not reached; best {best:.3g}, last {rows[-1][metric]:.3g}")
-    print(f"SUMMARY {args.task}: {metric} >= {threshold}: {status} "
-          f"({rows[-1]['env_steps']} env steps, {rows[-1]['wall_s']:.0f} s)", flush=True)
+    status = (
+        f"first passed at {first_pass} env steps"
+        if first_pass is not None
+        else f"not reached; best {best:.3g}, last {rows[-1][metric]:.3g}"
+    )
+    print(
+        f"SUMMARY {args.task}: {metric} >= {threshold}: {status} "
+        f"({rows[-1]['env_steps']} env steps, {rows[-1]['wall_s']:.0f} s)",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

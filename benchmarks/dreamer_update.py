@@ -53,8 +53,9 @@ def make_batch(batch: int, length: int, seed: int = 0) -> dict:
     return {
         "obs": {
             "dense": torch.randn(batch, length, 7, generator=gen),
-            "image": torch.randint(0, 256, (batch, length, 64, 64, 3), generator=gen,
-                                   dtype=torch.uint8),
+            "image": torch.randint(
+                0, 256, (batch, length, 64, 64, 3), generator=gen, dtype=torch.uint8
+            ),
         },
         "prev_actions": prev_actions,
         "rewards": torch.randn(batch, length, generator=gen),
@@ -112,10 +113,14 @@ def rllib_learner(size: str, batch_size: int, length: int, horizon: int):
             observation_space=gym.spaces.Box(-1.0, 1.0, (64, 64, 3), np.float32),
             action_space=ACTION_SPACE,
         )
-        .training(model_size=size, batch_size_B=batch_size, batch_length_T=length,
-                  horizon_H=horizon)
-        .reporting(report_images_and_videos=False, report_dream_data=False,
-                   report_individual_batch_item_stats=False)
+        .training(
+            model_size=size, batch_size_B=batch_size, batch_length_T=length, horizon_H=horizon
+        )
+        .reporting(
+            report_images_and_videos=False,
+            report_dream_data=False,
+            report_individual_batch_item_stats=False,
+        )
         .learners(num_learners=0)
         .env_runners(num_env_runners=0)
     )
@@ -195,29 +200,42 @@ def main() -> None:
             )
         row["load"] = os.getloadavg()[0]
         rows.append(row)
-        print(_format_row(row, steps), {k: [round(t, 3) for t in v] for k, v in times.items()},
-              flush=True)
+        print(
+            _format_row(row, steps),
+            {k: [round(t, 3) for t in v] for k, v in times.items()},
+            flush=True,
+        )
 
     print()
-    print(f"B={args.batch} L={args.length} H={args.horizon}, image 64x64x3 + dense 7, Box(2), "
-          f"torch threads {args.threads}, {args.repeats} interleaved repeats after {args.warmup} "
-          "warm-up; speed-up = median of per-repeat RLlib/ours ratios")
-    print("| preset | params | s/update | replayed steps/s | RLlib DV3 size | RLlib params "
-          "| RLlib s/update | speed-up | load avg |")
+    print(
+        f"B={args.batch} L={args.length} H={args.horizon}, image 64x64x3 + dense 7, Box(2), "
+        f"torch threads {args.threads}, {args.repeats} interleaved repeats after {args.warmup} "
+        "warm-up; speed-up = median of per-repeat RLlib/ours ratios"
+    )
+    print(
+        "| preset | params | s/update | replayed steps/s | RLlib DV3 size | RLlib params "
+        "| RLlib s/update | speed-up | load avg |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         print(_format_row(row, steps))
 
 
 def _format_row(row: dict, steps: int) -> str:
-    ours = f"| {row['size']} | {row['params'] / 1e6:.2f} M | {row['s']:.3f} | {steps / row['s']:.0f} |"
+    ours = (
+        f"| {row['size']} | {row['params'] / 1e6:.2f} M | {row['s']:.3f} | {steps / row['s']:.0f} |"
+    )
     load = f" {row['load']:.1f} |"
     if "rllib_s" not in row:
         return ours + " – | – | – | – |" + load
-    return ours + (
-        f" {row['rllib_size']} | {row['rllib_params'] / 1e6:.2f} M | {row['rllib_s']:.3f} "
-        f"| {row['ratio']:.2f}× |"
-    ) + load
+    return (
+        ours
+        + (
+            f" {row['rllib_size']} | {row['rllib_params'] / 1e6:.2f} M | {row['rllib_s']:.3f} "
+            f"| {row['ratio']:.2f}× |"
+        )
+        + load
+    )
 
 
 if __name__ == "__main__":

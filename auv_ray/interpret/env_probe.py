@@ -24,7 +24,9 @@ class EnvProbe:
         self._env_id = env.spec.id if env.spec is not None else type(self._env).__name__
         missing = [name for name in _NEEDED if not hasattr(self._env, name)]
         if missing:
-            raise TypeError(f"{type(self._env).__name__} is not an auv_ray AUVEnv (lacks {', '.join(missing)})")
+            raise TypeError(
+                f"{type(self._env).__name__} is not an auv_ray AUVEnv (lacks {', '.join(missing)})"
+            )
 
     def episode_header(self, seed: int | None) -> dict[str, Any]:
         """Constructor arguments of an ``EpisodeRecorder`` for the episode just reset."""

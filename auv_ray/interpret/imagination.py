@@ -56,12 +56,17 @@ def per_step_errors(
     if not 1 <= context <= n_steps:
         raise ValueError(f"context must lie in [1, {n_steps}], got {context}")
     errors = {name: np.full(n_steps, np.nan) for name in ERROR_NAMES}
-    for key, truth, pred, scale in (("image", true_images_T, pred_images_T, 255.0), ("dense", true_dense_T, pred_dense_T, 1.0)):
+    for key, truth, pred, scale in (
+        ("image", true_images_T, pred_images_T, 255.0),
+        ("dense", true_dense_T, pred_dense_T, 1.0),
+    ):
         if truth is None or pred is None:
             continue
         errors[f"{key}_mse"] = _mse_per_step(truth, pred, scale)
         held = np.repeat(np.asarray(truth)[context - 1 : context], n_steps - context, axis=0)
-        errors[f"{key}_mse_hold"][context:] = _mse_per_step(np.asarray(truth)[context:], held, scale)
+        errors[f"{key}_mse_hold"][context:] = _mse_per_step(
+            np.asarray(truth)[context:], held, scale
+        )
     return errors
 
 
@@ -93,7 +98,9 @@ def error_image(true_HxWx3: np.ndarray, pred_HxWx3: np.ndarray) -> np.ndarray:
     """|truth − prediction| as a heat image [H, W, 3] uint8 (black = equal, yellow = large)."""
     import matplotlib
 
-    diff = np.abs(true_HxWx3.astype(np.float64) - pred_HxWx3.astype(np.float64)).mean(axis=-1) / 255.0
+    diff = (
+        np.abs(true_HxWx3.astype(np.float64) - pred_HxWx3.astype(np.float64)).mean(axis=-1) / 255.0
+    )
     heat = matplotlib.colormaps["inferno"](np.clip(ERROR_GAIN * diff, 0.0, 1.0))[..., :3]
     return (heat * 255).round().astype(np.uint8)
 
@@ -120,12 +127,18 @@ def image_strip(
     canvas = Image.new("RGB", (width, height), BACKGROUND)
     draw = ImageDraw.Draw(canvas)
     for row, name in enumerate(("truth", "prediction", "|error|")):
-        draw.text((4, LABEL_HEIGHT_PX + row * (tile_h + gap) + tile_h // 2 - 6), name, fill=(0, 0, 0))
+        draw.text(
+            (4, LABEL_HEIGHT_PX + row * (tile_h + gap) + tile_h // 2 - 6), name, fill=(0, 0, 0)
+        )
     for column, t in enumerate(steps):
         x = ROW_LABEL_WIDTH_PX + column * (tile_w + gap)
         phase = "ctx" if t < context else f"+{t - context + 1}"
         draw.text((x + 2, 2), f"t={t} ({phase})", fill=(0, 0, 0) if t < context else (170, 0, 0))
-        tiles = (true_images_T[t], pred_images_T[t], error_image(true_images_T[t], pred_images_T[t]))
+        tiles = (
+            true_images_T[t],
+            pred_images_T[t],
+            error_image(true_images_T[t], pred_images_T[t]),
+        )
         for row, tile in enumerate(tiles):
             canvas.paste(_upscale(tile, scale), (x, LABEL_HEIGHT_PX + row * (tile_h + gap)))
     canvas.save(path)
@@ -133,7 +146,11 @@ def image_strip(
 
 
 def truth_vs_prediction_gif(
-    true_images_T: np.ndarray, pred_images_T: np.ndarray, context: int, path: Path, scale: int = GIF_SCALE
+    true_images_T: np.ndarray,
+    pred_images_T: np.ndarray,
+    context: int,
+    path: Path,
+    scale: int = GIF_SCALE,
 ) -> Path:
     """Animated GIF: truth (left) beside prediction (right), a caption with step and phase."""
     frames = []
@@ -147,7 +164,9 @@ def truth_vs_prediction_gif(
         frames.append(frame)
     palette = _shared_palette(true_images_T, pred_images_T)
     indexed = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames]
-    indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=GIF_FRAME_MS, loop=0, optimize=True)
+    indexed[0].save(
+        path, save_all=True, append_images=indexed[1:], duration=GIF_FRAME_MS, loop=0, optimize=True
+    )
     return path
 
 
@@ -156,11 +175,18 @@ def _shared_palette(true_images_T: np.ndarray, pred_images_T: np.ndarray) -> Ima
     per-frame palettes): every exact colour of the true frames (the env draws a handful), white and
     black for the caption, and the rest median-cut from a sample of predicted frames."""
     exact = np.unique(
-        np.concatenate([true_images_T.reshape(-1, 3), np.array([[255, 255, 255], [0, 0, 0]], dtype=np.uint8)]), axis=0
+        np.concatenate(
+            [true_images_T.reshape(-1, 3), np.array([[255, 255, 255], [0, 0, 0]], dtype=np.uint8)]
+        ),
+        axis=0,
     )[:64]
     sample = np.asarray(pred_images_T[:: max(1, len(pred_images_T) // 8)], dtype=np.uint8)
-    quantized = Image.fromarray(sample.reshape(-1, sample.shape[2], 3)).quantize(256 - len(exact), dither=Image.Dither.NONE)
-    learned = np.array(quantized.getpalette()[: 3 * (256 - len(exact))], dtype=np.uint8).reshape(-1, 3)
+    quantized = Image.fromarray(sample.reshape(-1, sample.shape[2], 3)).quantize(
+        256 - len(exact), dither=Image.Dither.NONE
+    )
+    learned = np.array(quantized.getpalette()[: 3 * (256 - len(exact))], dtype=np.uint8).reshape(
+        -1, 3
+    )
     colours = np.concatenate([exact, learned]).astype(np.uint8)
     palette = Image.new("P", (1, 1))
     palette.putpalette(colours.flatten().tolist() + [0] * (768 - colours.size))
@@ -168,7 +194,11 @@ def _shared_palette(true_images_T: np.ndarray, pred_images_T: np.ndarray) -> Ima
 
 
 def dense_plot(
-    true_dense_TxD: np.ndarray, pred_dense_TxD: np.ndarray, context: int, names: Sequence[str], path: Path
+    true_dense_TxD: np.ndarray,
+    pred_dense_TxD: np.ndarray,
+    context: int,
+    names: Sequence[str],
+    path: Path,
 ) -> Path:
     """One panel per dense feature: truth and prediction over time, context end marked."""
     import matplotlib
@@ -179,7 +209,9 @@ def dense_plot(
     n_features = true_dense_TxD.shape[1]
     n_cols = min(4, n_features)
     n_rows = math.ceil(n_features / n_cols)
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.2 * n_cols, 2.4 * n_rows), dpi=90, squeeze=False)
+    fig, axes = plt.subplots(
+        n_rows, n_cols, figsize=(3.2 * n_cols, 2.4 * n_rows), dpi=90, squeeze=False
+    )
     steps = np.arange(len(true_dense_TxD))
     for i, ax in enumerate(axes.flat):
         if i >= n_features:
@@ -199,7 +231,9 @@ def dense_plot(
     return path
 
 
-def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: int) -> dict[str, np.ndarray]:
+def horizon_summary(
+    errors_per_episode: list[dict[str, np.ndarray]], context: int
+) -> dict[str, np.ndarray]:
     """Per step across episodes: mean and std of each error, and how many episodes reached it."""
     n_steps = max(len(e["image_mse"]) for e in errors_per_episode)
     lengths = np.array([len(e["image_mse"]) for e in errors_per_episode])
@@ -212,7 +246,9 @@ def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: in
         counts = np.isfinite(table).sum(axis=0)
         with np.errstate(invalid="ignore"):
             mean = np.where(counts > 0, np.nansum(table, axis=0) / np.maximum(counts, 1), np.nan)
-            var = np.where(counts > 0, np.nansum((table - mean) ** 2, axis=0) / np.maximum(counts, 1), np.nan)
+            var = np.where(
+                counts > 0, np.nansum((table - mean) ** 2, axis=0) / np.maximum(counts, 1), np.nan
+            )
         summary[f"{name}_mean"] = mean
         summary[f"{name}_std"] = np.sqrt(var)
     summary["phase"] = np.array(["context" if t < context else "imagined" for t in range(n_steps)])
@@ -220,7 +256,12 @@ def horizon_summary(errors_per_episode: list[dict[str, np.ndarray]], context: in
 
 
 def write_summary_csv(summary: dict[str, np.ndarray], path: Path) -> Path:
-    fields = ("step", "phase", "episodes", *(f"{name}_{stat}" for name in ERROR_NAMES for stat in ("mean", "std")))
+    fields = (
+        "step",
+        "phase",
+        "episodes",
+        *(f"{name}_{stat}" for name in ERROR_NAMES for stat in ("mean", "std")),
+    )
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(fields)
@@ -244,16 +285,27 @@ def plot_summary(summary: dict[str, np.ndarray], context: int, path: Path) -> Pa
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), dpi=90)
-    for ax, name, title in zip(axes, ("image_mse", "dense_mse"), ("image MSE [0-1 scale]", "dense MSE"), strict=True):
+    for ax, name, title in zip(
+        axes, ("image_mse", "dense_mse"), ("image MSE [0-1 scale]", "dense MSE"), strict=True
+    ):
         mean, std = summary[f"{name}_mean"], summary[f"{name}_std"]
         if np.isfinite(mean).any():
             ax.plot(summary["step"], mean, color="tab:red", label="world model")
-            ax.fill_between(summary["step"], np.maximum(mean - std, 0), mean + std, color="tab:red", alpha=0.2)
-            ax.plot(summary["step"], summary[f"{name}_hold_mean"], color="grey", linestyle="--",
-                    label="hold last context frame")
+            ax.fill_between(
+                summary["step"], np.maximum(mean - std, 0), mean + std, color="tab:red", alpha=0.2
+            )
+            ax.plot(
+                summary["step"],
+                summary[f"{name}_hold_mean"],
+                color="grey",
+                linestyle="--",
+                label="hold last context frame",
+            )
         ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
         ax.set_xlabel("step (imagination starts after the shaded context)")
-        ax.set_title(f"{title}, mean ± std over {int(summary['episodes'].max())} episodes", fontsize=9)
+        ax.set_title(
+            f"{title}, mean ± std over {int(summary['episodes'].max())} episodes", fontsize=9
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
@@ -272,7 +324,11 @@ def summary_markdown(summary: dict[str, np.ndarray], context: int, checkpoint: s
         if not np.isfinite(mean).any():
             continue
         ctx = float(np.nanmean(mean[:context])) if context else math.nan
-        at = ", ".join(f"+{k}: {mean[context + k - 1]:.4g}" for k in marks if np.isfinite(mean[context + k - 1]))
+        at = ", ".join(
+            f"+{k}: {mean[context + k - 1]:.4g}"
+            for k in marks
+            if np.isfinite(mean[context + k - 1])
+        )
         lines.append(f"- {label}: context (reconstruction) {ctx:.4g}; imagined {at}.")
         finite = np.flatnonzero(np.isfinite(mean[context:]))
         if finite.size and ctx > 0:

@@ -109,7 +109,9 @@ class EpisodeRecording:
             "label": self.label,
             "meta": self.meta,
         }
-        arrays = {name: getattr(self, name) for name in _STEP_ARRAYS + _STATE_ARRAYS + _STATIC_ARRAYS}
+        arrays = {
+            name: getattr(self, name) for name in _STEP_ARRAYS + _STATE_ARRAYS + _STATIC_ARRAYS
+        }
         arrays["hit_index"] = arrays["hit_index"].astype(np.int16)
         for name in _FLOAT32_ON_DISK:
             arrays[name] = arrays[name].astype(np.float32)
@@ -127,7 +129,9 @@ def load_recording(path: str | Path) -> EpisodeRecording:
             arrays = {name: data[name] for name in data.files}
     except (ValueError, OSError) as error:
         raise ValueError(f"{path} is not a recording .npz file ({error})") from error
-    missing = [n for n in ("meta",) + _STEP_ARRAYS + _STATE_ARRAYS + _STATIC_ARRAYS if n not in arrays]
+    missing = [
+        n for n in ("meta",) + _STEP_ARRAYS + _STATE_ARRAYS + _STATIC_ARRAYS if n not in arrays
+    ]
     if missing:
         raise ValueError(f"{path} is not an auv_ray recording: missing {', '.join(missing)}")
     meta = json.loads(str(arrays.pop("meta")))
@@ -201,7 +205,9 @@ class EpisodeRecorder:
         if self._term_names is None:
             self._term_names = list(terms)
         elif list(terms) != self._term_names:
-            raise ValueError(f"reward terms changed within an episode: {list(terms)} vs {self._term_names}")
+            raise ValueError(
+                f"reward terms changed within an episode: {list(terms)} vs {self._term_names}"
+            )
         rows = self._rows
         rows["actions"].append(np.asarray(action, dtype=np.float32))
         rows["rewards"].append(float(reward))
@@ -216,7 +222,9 @@ class EpisodeRecorder:
         rows["reached_goal"].append(bool(info["reached_goal"]))
         self._record_state(info)
 
-    def finish(self, terminated: bool, truncated: bool, meta: dict[str, Any] | None = None) -> EpisodeRecording:
+    def finish(
+        self, terminated: bool, truncated: bool, meta: dict[str, Any] | None = None
+    ) -> EpisodeRecording:
         """The finished episode (at least one step must have been recorded)."""
         if not self._rows["rewards"]:
             raise RuntimeError("an episode recording needs at least one step")

@@ -53,7 +53,9 @@ def check_ordering(
     """All pairwise relations of eq. 3.16 for the given per-class trajectory returns."""
     if not 0.0 <= approx_rel_tol <= 1.0:
         raise ValueError(f"approx_rel_tol must lie in [0, 1], got {approx_rel_tol}")
-    returns = {name: np.asarray(values, dtype=np.float64) for name, values in returns_by_class.items()}
+    returns = {
+        name: np.asarray(values, dtype=np.float64) for name, values in returns_by_class.items()
+    }
     returns[ZERO] = np.zeros(1)
     checks: list[PairCheck] = []
     for group_a, group_b in combinations(ORDERED_GROUPS, 2):
@@ -68,7 +70,12 @@ def check_ordering(
 
 def _strict_check(left: str, right: str, returns: dict[str, np.ndarray]) -> PairCheck:
     left_returns, right_returns = returns.get(left), returns.get(right)
-    if left_returns is None or right_returns is None or not left_returns.size or not right_returns.size:
+    if (
+        left_returns is None
+        or right_returns is None
+        or not left_returns.size
+        or not right_returns.size
+    ):
         return PairCheck(left, "<", right, "not checked", None, None)
     worst_left, best_right = float(left_returns.max()), float(right_returns.min())
     status = "holds" if worst_left < best_right else "violated"
@@ -79,7 +86,12 @@ def _approx_check(
     left: str, right: str, returns: dict[str, np.ndarray], rel_tol: float
 ) -> PairCheck:
     left_returns, right_returns = returns.get(left), returns.get(right)
-    if left_returns is None or right_returns is None or not left_returns.size or not right_returns.size:
+    if (
+        left_returns is None
+        or right_returns is None
+        or not left_returns.size
+        or not right_returns.size
+    ):
         return PairCheck(left, "≈", right, "not checked", None, None)
     mean_left, mean_right = float(left_returns.mean()), float(right_returns.mean())
     scale = max(abs(mean_left), abs(mean_right))

@@ -53,7 +53,9 @@ def parse_overrides(assignments: list[str]) -> dict[str, float]:
     return overrides
 
 
-def recompute_rewards(recording: EpisodeRecording, params: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def recompute_rewards(
+    recording: EpisodeRecording, params: Mapping[str, float]
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Per-step rewards ``[T]``, per-term rewards ``[T, K]`` and the term names under ``params``."""
     params = dict(params)
     rewards_T = np.empty(recording.n_steps)

@@ -44,7 +44,9 @@ def _course_rad(state: np.ndarray, velocity_ned_mps: np.ndarray) -> float:
 
 
 def steer_to(course_rad: float, desired_rad: float) -> np.ndarray:
-    return np.array([1.0, np.clip(COURSE_GAIN * _wrap(desired_rad - course_rad), -1.0, 1.0)], dtype=np.float32)
+    return np.array(
+        [1.0, np.clip(COURSE_GAIN * _wrap(desired_rad - course_rad), -1.0, 1.0)], dtype=np.float32
+    )
 
 
 def follow(state, velocity_ned_mps, lookahead_unit_ned, reading, step) -> np.ndarray:
@@ -65,17 +67,23 @@ def still(state, velocity_ned_mps, lookahead_unit_ned, reading, step) -> np.ndar
     return np.array([-1.0, 0.0], dtype=np.float32)
 
 
-def follow_then_ram(ram_after_steps: int, ray_angles_body_rad: np.ndarray, range_m: float) -> Driver:
+def follow_then_ram(
+    ram_after_steps: int, ray_angles_body_rad: np.ndarray, range_m: float
+) -> Driver:
     def drive(state, velocity_ned_mps, lookahead_unit_ned, reading, step) -> np.ndarray:
         nearest = int(np.argmin(reading.distances_m))
         if step < ram_after_steps or reading.distances_m[nearest] >= range_m:
             return follow(state, velocity_ned_mps, lookahead_unit_ned, reading, step)
-        return np.array([1.0, np.clip(COURSE_GAIN * ray_angles_body_rad[nearest], -1.0, 1.0)], dtype=np.float32)
+        return np.array(
+            [1.0, np.clip(COURSE_GAIN * ray_angles_body_rad[nearest], -1.0, 1.0)], dtype=np.float32
+        )
 
     return drive
 
 
-def drive_episode(env, driver: Driver, seed: int, label: str, max_steps: int | None = None) -> EpisodeRecording:
+def drive_episode(
+    env, driver: Driver, seed: int, label: str, max_steps: int | None = None
+) -> EpisodeRecording:
     """One recorded episode of ``driver`` on ``env`` reset with ``seed``."""
     probe = EnvProbe(env)
     _, info = env.reset(seed=seed)
@@ -129,7 +137,9 @@ def make_recordings(out_dir: str | Path, reward_preset: str | None = None) -> li
     written = []
     for file_name, env_id, driver_name, seed in SHIPPED_RECORDINGS:
         env = gym.make(env_id, config=config)
-        recording = drive_episode(env, make_driver(driver_name, env), seed, f"scripted:{driver_name}")
+        recording = drive_episode(
+            env, make_driver(driver_name, env), seed, f"scripted:{driver_name}"
+        )
         written.append(recording.save(Path(out_dir) / f"{file_name}.npz"))
         env.close()
     return written

@@ -145,7 +145,7 @@ def test_every_ray_tag_in_the_dockerfile_is_the_pinned_one():
     tags = re.findall(r"\b(\d+\.\d+\.\d+)-(py\d+)(-\w+)?\b", DOCKERFILE.read_text())
     assert tags, "no Ray image tag found"
     assert {f"{version}-{py}" for version, py, _ in tags} == {BASE_TAG}
-    assert ("-gpu" in {variant for _, _, variant in tags}), "the CUDA build is not documented"
+    assert "-gpu" in {variant for _, _, variant in tags}, "the CUDA build is not documented"
 
 
 def test_torch_is_the_pinned_version_from_the_cpu_index_or_pypi_for_cuda():
@@ -222,8 +222,13 @@ def is_dockerignored(path: str) -> bool:
 
 
 def test_dockerignore_keeps_local_state_out_of_the_build_context():
-    for path in (".venv/bin/python", ".git/HEAD", "results/seeds/ppo/progress.csv",
-                 "auv_ray/envs/__pycache__/otter.cpython-311.pyc", ".pytest_cache/v/x"):
+    for path in (
+        ".venv/bin/python",
+        ".git/HEAD",
+        "results/seeds/ppo/progress.csv",
+        "auv_ray/envs/__pycache__/otter.cpython-311.pyc",
+        ".pytest_cache/v/x",
+    ):
         assert is_dockerignored(path), path
     assert not is_dockerignored("auv_ray/tune.py")
 
@@ -242,7 +247,10 @@ def test_every_copied_path_exists_and_is_in_the_build_context():
 def test_ray_constraints_pin_rays_closure_but_leave_torch_free():
     out = subprocess.run(
         [sys.executable, str(DOCKER_DIR / "ray_constraints.py")],
-        capture_output=True, text=True, check=True, timeout=60,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
     ).stdout
     pins = dict(line.split("==", 1) for line in out.splitlines())
     assert pins["ray"] == RAY_VERSION
@@ -354,7 +362,8 @@ def test_kuberay_sweep_is_a_valid_cli_call_writing_to_the_volume_every_pod_mount
                 volumes = {v["name"]: v for v in pod.get("volumes", [])}
                 for container in pod["containers"]:
                     mounts = [
-                        m for m in container.get("volumeMounts", [])
+                        m
+                        for m in container.get("volumeMounts", [])
                         if storage == m["mountPath"] or storage.startswith(m["mountPath"] + "/")
                     ]
                     assert mounts, f"{group}: {storage} is not on a mounted volume"

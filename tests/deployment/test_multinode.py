@@ -68,7 +68,9 @@ def _child_env() -> dict[str, str]:
 
 
 def _tail(path: Path, lines: int = 40) -> str:
-    return "\n".join(path.read_text(errors="replace").splitlines()[-lines:]) if path.exists() else ""
+    return (
+        "\n".join(path.read_text(errors="replace").splitlines()[-lines:]) if path.exists() else ""
+    )
 
 
 @dataclass
@@ -161,13 +163,17 @@ def two_node_cluster():
                 "head",
                 [
                     "--head",
-                    "--port", str(gcs_port),
+                    "--port",
+                    str(gcs_port),
                     *common,
                     "--disable-usage-stats",
                     f"--include-dashboard={str(with_job_server).lower()}",
-                    "--dashboard-port", str(dashboard_port),
-                    "--dashboard-agent-listen-port", str(_free_port()),
-                    "--temp-dir", str(root / "head"),
+                    "--dashboard-port",
+                    str(dashboard_port),
+                    "--dashboard-agent-listen-port",
+                    str(_free_port()),
+                    "--temp-dir",
+                    str(root / "head"),
                 ],
                 root / "head.log",
             )
@@ -176,11 +182,15 @@ def two_node_cluster():
             RayNode.start(
                 "worker",
                 [
-                    "--address", address,
+                    "--address",
+                    address,
                     *common,
-                    "--resources", json.dumps({WORKER_RESOURCE: 1}),
-                    "--dashboard-agent-listen-port", str(_free_port()),
-                    "--temp-dir", str(root / "worker"),
+                    "--resources",
+                    json.dumps({WORKER_RESOURCE: 1}),
+                    "--dashboard-agent-listen-port",
+                    str(_free_port()),
+                    "--temp-dir",
+                    str(root / "worker"),
                 ],
                 root / "worker.log",
             )
@@ -202,11 +212,16 @@ def _cluster_nodes(address: str) -> dict[str, str]:
     )
     out = subprocess.run(
         [sys.executable, "-c", script],
-        capture_output=True, text=True, env=_child_env(), timeout=60, check=True,
+        capture_output=True,
+        text=True,
+        env=_child_env(),
+        timeout=60,
+        check=True,
     )
     resources = json.loads(out.stdout.strip().splitlines()[-1])
     return {
-        node_id: "worker" if WORKER_RESOURCE in res else "head" for node_id, res in resources.items()
+        node_id: "worker" if WORKER_RESOURCE in res else "head"
+        for node_id, res in resources.items()
     }
 
 
@@ -223,7 +238,11 @@ def _run_logged(command: list[str], log_path: Path, timeout_s: float) -> tuple[i
     started = time.monotonic()
     with log_path.open("w") as log:
         process = subprocess.Popen(
-            command, stdout=log, stderr=subprocess.STDOUT, env=_child_env(), cwd=REPO_ROOT,
+            command,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=_child_env(),
+            cwd=REPO_ROOT,
             start_new_session=True,
         )
         try:
@@ -277,11 +296,19 @@ def smoke_sweep_on_cluster(two_node_cluster):
     storage = two_node_cluster.root / "sweep_results"
     log_path = two_node_cluster.root / "sweep.log"
     command = [
-        sys.executable, "-m", "auv_ray.tune",
-        "--sweep", SWEEP, "--budget", BUDGET,
-        "--address", two_node_cluster.address,
-        "--storage-path", str(storage),
-        "--wandb", "disabled",
+        sys.executable,
+        "-m",
+        "auv_ray.tune",
+        "--sweep",
+        SWEEP,
+        "--budget",
+        BUDGET,
+        "--address",
+        two_node_cluster.address,
+        "--storage-path",
+        str(storage),
+        "--wandb",
+        "disabled",
     ]
     returncode, wall_s = _run_logged(command, log_path, SWEEP_TIMEOUT_S)
     assert returncode == 0, f"sweep driver exited with {returncode}:\n{_tail(log_path)}"
@@ -311,13 +338,25 @@ def test_sweep_submitted_as_a_ray_job_runs_on_both_nodes(two_node_cluster):
     storage = two_node_cluster.root / "job_results"
     log_path = two_node_cluster.root / "job.log"
     command = [
-        str(RAY_BIN), "job", "submit",
-        "--address", two_node_cluster.job_server_url,
-        "--submission-id", f"auv-ray-{SWEEP}-{uuid.uuid4().hex[:8]}",
+        str(RAY_BIN),
+        "job",
+        "submit",
+        "--address",
+        two_node_cluster.job_server_url,
+        "--submission-id",
+        f"auv-ray-{SWEEP}-{uuid.uuid4().hex[:8]}",
         "--",
-        "python", "-m", "auv_ray.tune",
-        "--sweep", SWEEP, "--budget", BUDGET, "--algo", JOB_ALGORITHM,
-        "--storage-path", str(storage),
+        "python",
+        "-m",
+        "auv_ray.tune",
+        "--sweep",
+        SWEEP,
+        "--budget",
+        BUDGET,
+        "--algo",
+        JOB_ALGORITHM,
+        "--storage-path",
+        str(storage),
     ]
     returncode, wall_s = _run_logged(command, log_path, SWEEP_TIMEOUT_S)
     assert returncode == 0, f"ray job submit exited with {returncode}:\n{_tail(log_path)}"

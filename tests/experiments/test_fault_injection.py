@@ -55,8 +55,10 @@ def test_bad_options_are_named(option, message):
 
 
 def test_the_experiment_env_strips_and_applies_the_option(tmp_path):
-    config = {"max_episode_steps": 30,
-              "fault_injection": {"after_steps": 2, "episodes": [0], "marker_dir": str(tmp_path)}}
+    config = {
+        "max_episode_steps": 30,
+        "fault_injection": {"after_steps": 2, "episodes": [0], "marker_dir": str(tmp_path)},
+    }
     own, fault = split_env_config(config)
     assert "fault_injection" not in own and fault["after_steps"] == 2
     env = make_experiment_env("auv_ray/PathFollowing-v0", config)

@@ -25,12 +25,16 @@ COLUMNS = (
 def _write_trial(root, experiment, name, seed, rows):
     trial = root / experiment / name
     trial.mkdir(parents=True)
-    (trial / "params.json").write_text(json.dumps({"seed": seed, "env": "auv_ray/MovingObstacles-v0"}))
+    (trial / "params.json").write_text(
+        json.dumps({"seed": seed, "env": "auv_ray/MovingObstacles-v0"})
+    )
     with (trial / "progress.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(COLUMNS + ("done",))
         for row in rows:
-            writer.writerow([("" if isinstance(v, float) and math.isnan(v) else v) for v in row] + [False])
+            writer.writerow(
+                [("" if isinstance(v, float) and math.isnan(v) else v) for v in row] + [False]
+            )
     (trial / "checkpoint_000001").mkdir()
     (trial / "checkpoint_000001" / "progress.csv").write_text("decoy\n")  # never read as a trial
     return trial
@@ -51,7 +55,13 @@ def sweep(tmp_path):
                     success = collision = ret = math.nan  # no finished episode yet
                 rows.append((it, it * steps_per_iter, 3.0 * it, ret, success, collision))
             finals[algorithm].append(rows[-1])
-            _write_trial(tmp_path, f"{algorithm}_exp", f"{algorithm}_auv_{seed:05d}_{seed}_seed={seed}", seed, rows)
+            _write_trial(
+                tmp_path,
+                f"{algorithm}_exp",
+                f"{algorithm}_auv_{seed:05d}_{seed}_seed={seed}",
+                seed,
+                rows,
+            )
     (tmp_path / "PPO_exp" / "empty_trial").mkdir()
     (tmp_path / "PPO_exp" / "empty_trial" / "progress.csv").write_text("")
     return tmp_path, finals
@@ -77,11 +87,19 @@ def test_table_and_plot_match_the_inputs(sweep, tmp_path_factory):
         half = stats.t.ppf(0.975, 2) * success.std(ddof=1) / np.sqrt(3)
         assert entry["n_trials"] == 3
         assert entry["success_rate"]["mean"] == pytest.approx(success.mean())
-        assert entry["success_rate"]["ci95_high"] - entry["success_rate"]["mean"] == pytest.approx(half)
+        assert entry["success_rate"]["ci95_high"] - entry["success_rate"]["mean"] == pytest.approx(
+            half
+        )
         assert entry["env_steps"]["mean"] == pytest.approx(rows[-1][1])
         assert entry["episode_return"]["mean"] == pytest.approx(np.mean([r[3] for r in rows]))
         for rate in ("success_rate", "collision_rate"):
-            assert 0.0 <= entry[rate]["ci95_low"] <= entry[rate]["mean"] <= entry[rate]["ci95_high"] <= 1.0
+            assert (
+                0.0
+                <= entry[rate]["ci95_low"]
+                <= entry[rate]["mean"]
+                <= entry[rate]["ci95_high"]
+                <= 1.0
+            )
     markdown = (out / "comparison.md").read_text()
     assert "published: Brudeli 2023 DreamerV2" in markdown and "84–100 %" in markdown
     assert markdown.count("| PPO |") == 1 + 3  # the summary row and one row per trial

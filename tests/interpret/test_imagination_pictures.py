@@ -33,7 +33,9 @@ def test_errors_are_zero_where_prediction_is_right_and_exact_where_wrong(episode
     assert np.isnan(errors["image_mse_hold"][:CONTEXT]).all()
     held = ((truth[t].astype(float) - truth[CONTEXT - 1].astype(float)) / 255) ** 2
     assert errors["image_mse_hold"][t] == pytest.approx(held.mean())
-    assert errors["dense_mse_hold"][t] == pytest.approx(((dense_true[t] - dense_true[CONTEXT - 1]) ** 2).mean())
+    assert errors["dense_mse_hold"][t] == pytest.approx(
+        ((dense_true[t] - dense_true[CONTEXT - 1]) ** 2).mean()
+    )
     path = imagination.write_errors_csv(errors, CONTEXT, tmp_path / "errors.csv")
     rows = list(csv.DictReader(path.open()))
     assert len(rows) == CONTEXT + HORIZON
@@ -48,16 +50,24 @@ def test_strip_gif_and_dense_plot_have_the_promised_layout(episode, tmp_path):
     assert steps[0] == CONTEXT - 1 and steps[-1] == CONTEXT + HORIZON - 1
     with Image.open(strip) as image:
         tile = 64 * imagination.STRIP_SCALE
-        assert image.size == (imagination.ROW_LABEL_WIDTH_PX + len(steps) * (tile + 2), imagination.LABEL_HEIGHT_PX + 3 * (tile + 2))
+        assert image.size == (
+            imagination.ROW_LABEL_WIDTH_PX + len(steps) * (tile + 2),
+            imagination.LABEL_HEIGHT_PX + 3 * (tile + 2),
+        )
         pixels = np.asarray(image)
     # the truth tile of the first shown step is the upscaled truth frame
     top = imagination.LABEL_HEIGHT_PX
     left = imagination.ROW_LABEL_WIDTH_PX
-    np.testing.assert_array_equal(pixels[top : top + tile : 3, left : left + tile : 3], truth[steps[0]])
+    np.testing.assert_array_equal(
+        pixels[top : top + tile : 3, left : left + tile : 3], truth[steps[0]]
+    )
     gif = imagination.truth_vs_prediction_gif(truth, pred, CONTEXT, tmp_path / "anim.gif")
     with Image.open(gif) as image:
         assert image.n_frames == CONTEXT + HORIZON
-        assert image.size == (2 * 64 * imagination.GIF_SCALE + 6, 64 * imagination.GIF_SCALE + imagination.LABEL_HEIGHT_PX)
+        assert image.size == (
+            2 * 64 * imagination.GIF_SCALE + 6,
+            64 * imagination.GIF_SCALE + imagination.LABEL_HEIGHT_PX,
+        )
     names = [f"f{i}" for i in range(7)]
     plot = imagination.dense_plot(dense_true, dense_pred, CONTEXT, names, tmp_path / "dense.png")
     with Image.open(plot) as image:
@@ -67,7 +77,9 @@ def test_strip_gif_and_dense_plot_have_the_promised_layout(episode, tmp_path):
 def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_path):
     truth, pred, dense_true, dense_pred = episode
     full = imagination.per_step_errors(truth, pred, dense_true, dense_pred, CONTEXT)
-    short = imagination.per_step_errors(truth[:20], truth[:20], dense_true[:20], dense_true[:20], CONTEXT)
+    short = imagination.per_step_errors(
+        truth[:20], truth[:20], dense_true[:20], dense_true[:20], CONTEXT
+    )
     summary = imagination.horizon_summary([full, short], CONTEXT)
     assert len(summary["step"]) == CONTEXT + HORIZON
     np.testing.assert_array_equal(summary["episodes"][:20], 2)
@@ -78,15 +90,31 @@ def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_pat
     assert len(list(csv.DictReader((tmp_path / "s.csv").open()))) == CONTEXT + HORIZON
     imagination.plot_summary(summary, CONTEXT, tmp_path / "s.png")
     text = imagination.summary_markdown(summary, CONTEXT, "ckpt")
-    assert "+45:" in text and "context (reconstruction)" in text and "holding the last context frame" in text
+    assert (
+        "+45:" in text
+        and "context (reconstruction)" in text
+        and "holding the last context frame" in text
+    )
     np.testing.assert_allclose(summary["image_mse_hold_mean"][20:], full["image_mse_hold"][20:])
 
 
 def test_gif_keeps_the_env_colours_exact(tmp_path):
     rng = np.random.default_rng(2)
-    colours = np.array([[160, 205, 255], [130, 170, 140], [0, 115, 115], [240, 240, 240], [255, 0, 0], [250, 155, 40]], dtype=np.uint8)
+    colours = np.array(
+        [
+            [160, 205, 255],
+            [130, 170, 140],
+            [0, 115, 115],
+            [240, 240, 240],
+            [255, 0, 0],
+            [250, 155, 40],
+        ],
+        dtype=np.uint8,
+    )
     truth = colours[rng.integers(0, len(colours), (12, 64, 64))]
-    pred = rng.integers(0, 256, (12, 64, 64, 3), dtype=np.uint8)  # a noisy prediction needs many colours
+    pred = rng.integers(
+        0, 256, (12, 64, 64, 3), dtype=np.uint8
+    )  # a noisy prediction needs many colours
     path = imagination.truth_vs_prediction_gif(truth, pred, 3, tmp_path / "a.gif")
     scale, top = imagination.GIF_SCALE, imagination.LABEL_HEIGHT_PX
     with Image.open(path) as gif:

@@ -61,7 +61,9 @@ def test_play_loop_records_each_episode_with_the_window(tmp_path):
     assert [r.n_steps for r in recordings] == [20, 5]
     assert [r.seed for r in recordings] == [7, 8]
     assert pixels.shape == (frame_shape[0], frame_shape[1] + PANEL_WIDTH_PX, 3)
-    assert len(np.unique(pixels[:, frame_shape[1] + 5 :].reshape(-1, 3), axis=0)) > 2  # panel text drawn
+    assert (
+        len(np.unique(pixels[:, frame_shape[1] + 5 :].reshape(-1, 3), axis=0)) > 2
+    )  # panel text drawn
     first = recordings[0]
     np.testing.assert_array_equal(first.actions[:12], np.tile([1.0, 0.0], (12, 1)))
     np.testing.assert_array_equal(first.actions[12:], np.tile([1.0, 1.0], (8, 1)))
@@ -74,10 +76,16 @@ def test_play_loop_records_each_episode_with_the_window(tmp_path):
 
     path = first.save(tmp_path / "run.npz")
     loaded = load_recording(path)
-    assert loaded.n_steps == 20 and loaded.env_id == "auv_ray/PathFollowing-v0" and loaded.label == "human"
+    assert (
+        loaded.n_steps == 20
+        and loaded.env_id == "auv_ray/PathFollowing-v0"
+        and loaded.label == "human"
+    )
     np.testing.assert_array_equal(loaded.rewards, first.rewards)
     np.testing.assert_array_equal(loaded.actions, first.actions)
-    np.testing.assert_allclose(recompute_rewards(loaded, loaded.reward_params)[0], first.rewards, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        recompute_rewards(loaded, loaded.reward_params)[0], first.rewards, rtol=1e-5, atol=1e-6
+    )
 
 
 def test_recording_paths_number_later_episodes(tmp_path):

@@ -25,7 +25,10 @@ def test_shipped_recordings_are_small_and_replay_to_their_recorded_rewards():
         recording = load_recording(path)
         recomputed, _, _ = recompute_rewards(recording, recording.reward_params)
         np.testing.assert_allclose(
-            recomputed, recording.rewards, rtol=1e-5, atol=1e-5,
+            recomputed,
+            recording.rewards,
+            rtol=1e-5,
+            atol=1e-5,
             err_msg=f"{path.name}: the reward changed since it was recorded; rerun scripts/make_recordings.py",
         )
 
@@ -37,11 +40,15 @@ def test_default_run_classifies_every_table_3_3_class_and_writes_the_report(tmp_
     classes = {t["trajectory_class"] for t in report["trajectories"]}
     assert set(TRAJECTORY_CLASSES) <= classes
     for trajectory in report["trajectories"]:
-        assert trajectory["recomputed_return"] == pytest.approx(trajectory["recorded_return"], rel=1e-6, abs=1e-4)
+        assert trajectory["recomputed_return"] == pytest.approx(
+            trajectory["recorded_return"], rel=1e-6, abs=1e-4
+        )
         expected = trajectory["file"].split("_")[0]
         assert trajectory["trajectory_class"] == expected
     assert report["ordering_holds"] == (not report["violations"])
-    assert report["violations"] == [c["label"] for c in report["checks"] if c["status"] == "violated"]
+    assert report["violations"] == [
+        c["label"] for c in report["checks"] if c["status"] == "violated"
+    ]
     markdown = (tmp_path / "reward_tuning.md").read_text()
     assert "R(backwards) < R(circle)" in markdown and "cumulative_rewards.png" in markdown
     with Image.open(tmp_path / "cumulative_rewards.png") as image:
@@ -51,19 +58,32 @@ def test_default_run_classifies_every_table_3_3_class_and_writes_the_report(tmp_
 def test_other_parameters_change_the_returns_as_the_reward_says(tmp_path):
     still = [p for p in SHIPPED if p.name.startswith("still")]
     base = reward_tuning.run(still, out_dir=tmp_path / "base")
-    doubled = reward_tuning.run(still, assignments=["existence_reward=-1.1"], out_dir=tmp_path / "doubled")
+    doubled = reward_tuning.run(
+        still, assignments=["existence_reward=-1.1"], out_dir=tmp_path / "doubled"
+    )
     # Standing still in open water: only the existence term is non-zero (path term is 0 at rest).
     base_return = base["trajectories"][0]["recomputed_return"]
-    assert doubled["trajectories"][0]["recomputed_return"] == pytest.approx(2 * base_return, rel=1e-3)
+    assert doubled["trajectories"][0]["recomputed_return"] == pytest.approx(
+        2 * base_return, rel=1e-3
+    )
     thesis = reward_tuning.run(still, preset="thesis", out_dir=tmp_path / "thesis")
     assert thesis["params"] == REWARD_PRESETS["thesis"]
-    scale_ratio = REWARD_PRESETS["thesis"]["reward_scale"] / REWARD_PRESETS["gym-auv-fe7dbb9"]["reward_scale"]
-    assert thesis["trajectories"][0]["recomputed_return"] == pytest.approx(base_return * scale_ratio, rel=1e-3)
+    scale_ratio = (
+        REWARD_PRESETS["thesis"]["reward_scale"] / REWARD_PRESETS["gym-auv-fe7dbb9"]["reward_scale"]
+    )
+    assert thesis["trajectories"][0]["recomputed_return"] == pytest.approx(
+        base_return * scale_ratio, rel=1e-3
+    )
 
 
 def test_fresh_recording_with_its_own_preset_equals_the_env_rewards(tmp_path):
-    env = gym.make("auv_ray/MovingObstacles-v0", config={"observation": {"image": False}, "reward": {"preset": "thesis"}})
-    recording = scripted_drivers.drive_episode(env, scripted_drivers.follow, seed=3, label="test", max_steps=120)
+    env = gym.make(
+        "auv_ray/MovingObstacles-v0",
+        config={"observation": {"image": False}, "reward": {"preset": "thesis"}},
+    )
+    recording = scripted_drivers.drive_episode(
+        env, scripted_drivers.follow, seed=3, label="test", max_steps=120
+    )
     assert recording.reward_params == REWARD_PRESETS["thesis"]
     recomputed, _, _ = recompute_rewards(recording, resolve_reward_params(preset="thesis"))
     np.testing.assert_array_equal(recomputed, recording.rewards)

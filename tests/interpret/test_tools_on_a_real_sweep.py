@@ -23,8 +23,15 @@ TINY_SWEEP = {
     "max_concurrent_trials": 2,
     "algorithms": {
         "dreamerv2": {
-            "env_config": {"max_episode_steps": 100, "observation": {"image": True, "lidar": False, "vector": False}},
-            "env_runners": {"num_env_runners": 0, "num_envs_per_env_runner": 1, "rollout_fragment_length": 10},
+            "env_config": {
+                "max_episode_steps": 100,
+                "observation": {"image": True, "lidar": False, "vector": False},
+            },
+            "env_runners": {
+                "num_env_runners": 0,
+                "num_envs_per_env_runner": 1,
+                "rollout_fragment_length": 10,
+            },
             "training": {
                 "model_size": "nano",
                 "batch_size_B": 2,
@@ -37,13 +44,24 @@ TINY_SWEEP = {
             "reporting": {"min_sample_timesteps_per_iteration": 20},
         },
         "ppo": {
-            "env_config": {"max_episode_steps": 100, "observation": {"image": False, "lidar": False, "vector": True}},
+            "env_config": {
+                "max_episode_steps": 100,
+                "observation": {"image": False, "lidar": False, "vector": True},
+            },
             "env_runners": {"num_env_runners": 0, "num_envs_per_env_runner": 1},
-            "training": {"lr": 3.0e-4, "train_batch_size_per_learner": 200, "minibatch_size": 100, "num_epochs": 1},
+            "training": {
+                "lr": 3.0e-4,
+                "train_batch_size_per_learner": 200,
+                "minibatch_size": 100,
+                "num_epochs": 1,
+            },
             "model": {"fcnet_hiddens": [16]},
         },
     },
-    "budgets": {"quick": {"stop": {"training_iteration": 2}}, "full": {"stop": {"training_iteration": 2}}},
+    "budgets": {
+        "quick": {"stop": {"training_iteration": 2}},
+        "full": {"stop": {"training_iteration": 2}},
+    },
 }
 
 
@@ -53,19 +71,40 @@ def sweep_dir(tmp_path_factory):
     sweep_file = root / "tiny.yaml"
     sweep_file.write_text(yaml.safe_dump(TINY_SWEEP))
     results = root / "results"
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "WANDB_MODE": "disabled", "RAY_AUTH_MODE": "disabled",
-           "RAY_USAGE_STATS_ENABLED": "0", "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}
+    env = {
+        **os.environ,
+        "OMP_NUM_THREADS": "1",
+        "WANDB_MODE": "disabled",
+        "RAY_AUTH_MODE": "disabled",
+        "RAY_USAGE_STATS_ENABLED": "0",
+        "SDL_VIDEODRIVER": "dummy",
+        "SDL_AUDIODRIVER": "dummy",
+    }
     completed = subprocess.run(
-        [sys.executable, "-m", "auv_ray.tune", "--sweep", str(sweep_file), "--budget", "quick",
-         "--storage-path", str(results)],
-        env=env, capture_output=True, text=True, timeout=400,
+        [
+            sys.executable,
+            "-m",
+            "auv_ray.tune",
+            "--sweep",
+            str(sweep_file),
+            "--budget",
+            "quick",
+            "--storage-path",
+            str(results),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=400,
     )
     assert completed.returncode == 0, completed.stdout[-3000:] + completed.stderr[-3000:]
     return results
 
 
 def _trial(sweep_dir: Path, algorithm: str) -> Path:
-    return sorted(p.parent for p in sweep_dir.rglob("progress.csv") if p.parent.name.startswith(algorithm))[0]
+    return sorted(
+        p.parent for p in sweep_dir.rglob("progress.csv") if p.parent.name.startswith(algorithm)
+    )[0]
 
 
 def test_compare_reads_both_algorithms_of_the_real_sweep(sweep_dir, tmp_path):
@@ -75,7 +114,9 @@ def test_compare_reads_both_algorithms_of_the_real_sweep(sweep_dir, tmp_path):
         assert entry["n_trials"] == 2 and sorted(entry["seeds"]) == [0, 1]
         assert entry["env_steps"]["mean"] > 0 and entry["time_total_s"]["mean"] > 0
     for row in summary["trials"]:
-        with (sweep_dir / row["algorithm"].lower() / row["trial"] / "progress.csv").open() as handle:
+        with (
+            sweep_dir / row["algorithm"].lower() / row["trial"] / "progress.csv"
+        ).open() as handle:
             last = list(csv.DictReader(handle))[-1]
         assert row["iterations"] == 2 == int(last["training_iteration"])
         assert row["env_steps"] == float(last["num_env_steps_sampled_lifetime"])
@@ -84,10 +125,24 @@ def test_compare_reads_both_algorithms_of_the_real_sweep(sweep_dir, tmp_path):
 
 
 def test_imagine_writes_pictures_and_errors_of_context_plus_horizon(sweep_dir, tmp_path):
-    code = imagine.main([
-        "--checkpoint", str(_trial(sweep_dir, "DreamerV2")), "--env", "auv_ray/PathFollowing-v0",
-        "--context", "3", "--horizon", "7", "--episodes", "2", "--seed", "5", "--out", str(tmp_path),
-    ])
+    code = imagine.main(
+        [
+            "--checkpoint",
+            str(_trial(sweep_dir, "DreamerV2")),
+            "--env",
+            "auv_ray/PathFollowing-v0",
+            "--context",
+            "3",
+            "--horizon",
+            "7",
+            "--episodes",
+            "2",
+            "--seed",
+            "5",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 0
     for episode in (0, 1):
         folder = tmp_path / f"episode_{episode}"
@@ -106,17 +161,33 @@ def test_imagine_writes_pictures_and_errors_of_context_plus_horizon(sweep_dir, t
 
 
 def test_imagine_same_seed_same_pictures(sweep_dir, tmp_path):
-    args = ["--checkpoint", str(_trial(sweep_dir, "DreamerV2")), "--env", "auv_ray/PathFollowing-v0",
-            "--context", "2", "--horizon", "3", "--episodes", "1"]
+    args = [
+        "--checkpoint",
+        str(_trial(sweep_dir, "DreamerV2")),
+        "--env",
+        "auv_ray/PathFollowing-v0",
+        "--context",
+        "2",
+        "--horizon",
+        "3",
+        "--episodes",
+        "1",
+    ]
     assert imagine.main(args + ["--out", str(tmp_path / "a")]) == 0
     assert imagine.main(args + ["--out", str(tmp_path / "b")]) == 0
-    assert (tmp_path / "a/episode_0/errors.csv").read_text() == (tmp_path / "b/episode_0/errors.csv").read_text()
+    assert (tmp_path / "a/episode_0/errors.csv").read_text() == (
+        tmp_path / "b/episode_0/errors.csv"
+    ).read_text()
 
 
 def test_imagine_rejects_a_ppo_checkpoint_and_bad_paths(sweep_dir, tmp_path, capsys):
-    assert imagine.main(["--checkpoint", str(_trial(sweep_dir, "PPO")), "--out", str(tmp_path)]) == 2
+    assert (
+        imagine.main(["--checkpoint", str(_trial(sweep_dir, "PPO")), "--out", str(tmp_path)]) == 2
+    )
     err = capsys.readouterr().err
-    assert "holds a PPO policy; imagine needs a DreamerV2 checkpoint" in err and err.count("\n") == 1
+    assert (
+        "holds a PPO policy; imagine needs a DreamerV2 checkpoint" in err and err.count("\n") == 1
+    )
     assert imagine.main(["--checkpoint", str(tmp_path / "nope"), "--out", str(tmp_path)]) == 2
     assert "checkpoint path does not exist" in capsys.readouterr().err
     assert imagine.main(["--checkpoint", str(tmp_path), "--out", str(tmp_path)]) == 2

@@ -13,7 +13,11 @@ def _trajectory(speed_mps, yaw_rate_rps, steps=400, heading0=0.0):
     for t in range(steps):
         x, y, psi = states[t, :3]
         psi_next = psi + yaw_rate_rps
-        states[t + 1, :3] = x + speed_mps * np.cos(psi), y + speed_mps * np.sin(psi), np.angle(np.exp(1j * psi_next))
+        states[t + 1, :3] = (
+            x + speed_mps * np.cos(psi),
+            y + speed_mps * np.sin(psi),
+            np.angle(np.exp(1j * psi_next)),
+        )
         states[t + 1, 3:] = speed_mps, 0.0, yaw_rate_rps
     return states
 

@@ -15,8 +15,16 @@ class AddIsFirstToBatch(ConnectorV2):
     in each vectorised env of each EnvRunner.
     """
 
-    def __call__(self, *, rl_module, batch: dict[str, Any], episodes, explore=None,
-                 shared_data=None, **kwargs) -> Any:
+    def __call__(
+        self,
+        *,
+        rl_module,
+        batch: dict[str, Any],
+        episodes,
+        explore=None,
+        shared_data=None,
+        **kwargs,
+    ) -> Any:
         if "is_first" in batch:
             return batch
         for episode in self.single_agent_episode_iterator(episodes):

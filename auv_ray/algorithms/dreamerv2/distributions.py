@@ -37,7 +37,10 @@ class OneHotStraightThrough:
     def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
         """One-hot sample whose gradient is the gradient of ``probs`` (straight-through)."""
         uniform = torch.rand(
-            self.logits.shape, generator=generator, device=self.logits.device, dtype=self.logits.dtype
+            self.logits.shape,
+            generator=generator,
+            device=self.logits.device,
+            dtype=self.logits.dtype,
         )
         gumbel = -torch.log(-torch.log(uniform.clamp(1e-20, 1.0 - 1e-7)))
         index = torch.argmax(self.logits.detach() + gumbel, dim=-1)

@@ -104,12 +104,16 @@ def resolve_hyper(hyper: dict, obs_keys) -> dict:
     """``DEFAULT_HYPER`` updated with ``hyper``; unknown keys and bad values raise ValueError."""
     unknown = set(hyper) - set(DEFAULT_HYPER)
     if unknown:
-        raise ValueError(f"unknown loss hyperparameters {sorted(unknown)}; allowed: {sorted(DEFAULT_HYPER)}")
+        raise ValueError(
+            f"unknown loss hyperparameters {sorted(unknown)}; allowed: {sorted(DEFAULT_HYPER)}"
+        )
     out = {**DEFAULT_HYPER, **hyper}
     allowed_scales = {"reward", "continue", *obs_keys}
     bad_scales = set(out["loss_scales"]) - allowed_scales
     if bad_scales:
-        raise ValueError(f"unknown loss_scales {sorted(bad_scales)}; allowed: {sorted(allowed_scales)}")
+        raise ValueError(
+            f"unknown loss_scales {sorted(bad_scales)}; allowed: {sorted(allowed_scales)}"
+        )
     if not 0.0 <= out["gamma"] <= 1.0:
         raise ValueError(f"gamma must lie in [0, 1], got {out['gamma']}")
     if not (isinstance(out["horizon"], int) and out["horizon"] >= 2):
@@ -154,7 +158,9 @@ class DreamerV2Model(nn.Module):
             )
         self.expl_noise = float(model_config.get("expl_noise", 0.0))
         if not 0.0 <= self.expl_noise <= 1.0:
-            raise ValueError(f"model_config['expl_noise'] must lie in [0, 1], got {self.expl_noise}")
+            raise ValueError(
+                f"model_config['expl_noise'] must lie in [0, 1], got {self.expl_noise}"
+            )
         seed = model_config.get("seed")
         if seed is None:
             # Derived from the global torch RNG, which RLlib seeds from `debugging(seed=...)`.
@@ -171,8 +177,12 @@ class DreamerV2Model(nn.Module):
             self.world_model = WorldModel(self.obs_shapes, self.action_dim, size)
             feature_dim = self.world_model.feature_dim
             self.actor = Actor(
-                feature_dim, self.action_dim, self.is_discrete, size.actor_units,
-                size.actor_layers, size.min_std,
+                feature_dim,
+                self.action_dim,
+                self.is_discrete,
+                size.actor_units,
+                size.actor_layers,
+                size.min_std,
             )
             self.critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
             self.slow_critic = ScalarHead(feature_dim, size.critic_units, size.critic_layers)
@@ -332,8 +342,11 @@ class DreamerV2Model(nn.Module):
         post = wm.observe_inputs(inputs, prev_actions_B_L, is_first_B_L, generator=generator)
         features_B_L = post["features"]
         kl_loss, kl_value = L.kl_balanced_loss(
-            post["post_logits"], post["prior_logits"], hyper["kl_balance"],
-            hyper["kl_free_nats"], hyper["kl_free_avg"],
+            post["post_logits"],
+            post["prior_logits"],
+            hyper["kl_balance"],
+            hyper["kl_free_nats"],
+            hyper["kl_free_avg"],
         )
         recon = L.reconstruction_losses(wm.decoder(features_B_L.flatten(0, 1)), inputs)
         reward_targets_B_L = L.transform_rewards(rewards_B_L, hyper["reward_transform"])
@@ -352,15 +365,17 @@ class DreamerV2Model(nn.Module):
         with torch.no_grad():
             prior_entropy = OneHotStraightThrough(post["prior_logits"]).entropy().sum(-1).mean()
             post_entropy = OneHotStraightThrough(post["post_logits"]).entropy().sum(-1).mean()
-        metrics.update({
-            "wm/loss": wm_loss,
-            "wm/kl": kl_value,
-            "wm/kl_loss": kl_loss,
-            "wm/prior_entropy": prior_entropy,
-            "wm/posterior_entropy": post_entropy,
-            "wm/reward_loss": reward_loss,
-            **{f"wm/loss_{key}": value for key, value in recon.items()},
-        })
+        metrics.update(
+            {
+                "wm/loss": wm_loss,
+                "wm/kl": kl_value,
+                "wm/kl_loss": kl_loss,
+                "wm/prior_entropy": prior_entropy,
+                "wm/posterior_entropy": post_entropy,
+                "wm/reward_loss": reward_loss,
+                **{f"wm/loss_{key}": value for key, value in recon.items()},
+            }
+        )
 
         # Behaviour learning in imagination (official ActorCritic.train).
         start = {
@@ -416,8 +431,11 @@ class DreamerV2Model(nn.Module):
         weights_N_H1 = L.imagination_weights(disc_N_H1).detach()
         slow_values_N_H1 = self.slow_critic(features_N_H1)
         returns_N_H = L.lambda_returns(
-            rewards_N_H1[:, :-1], slow_values_N_H1[:, :-1], disc_N_H1[:, :-1],
-            slow_values_N_H1[:, -1], hyper["lambda_"],
+            rewards_N_H1[:, :-1],
+            slow_values_N_H1[:, :-1],
+            disc_N_H1[:, :-1],
+            slow_values_N_H1[:, -1],
+            hyper["lambda_"],
         )
 
         values_N_H = self.critic(features_N_H1[:, :-1].detach())
@@ -428,7 +446,10 @@ class DreamerV2Model(nn.Module):
         log_probs = dist.log_prob(actions_N_Hm1)
         entropy = dist.entropy()
         objective = L.actor_objective(
-            returns_N_H[:, 1:], slow_values_N_H1[:, :-2].detach(), log_probs, actor_grad,
+            returns_N_H[:, 1:],
+            slow_values_N_H1[:, :-2].detach(),
+            log_probs,
+            actor_grad,
             float(hyper["actor_grad_mix"]),
         )
         actor_loss = L.actor_loss(
@@ -505,4 +526,3 @@ def model_summary(model: DreamerV2Model) -> str:
 
 
 __all__ = ["DEFAULT_HYPER", "MODEL_CONFIG_KEYS", "DreamerV2Model", "model_summary", "resolve_hyper"]
-

@@ -86,7 +86,9 @@ class DreamerV2Config(AlgorithmConfig):
         # Per-head world-model loss scales (per obs key too, e.g. {"image": 1.0}); Atari uses
         # continue 5.0.
         self.loss_scales: dict = {"reward": 1.0, "continue": 1.0}
-        self.pred_continue = True  # discount head (official `pred_discount`); False uses γ everywhere
+        self.pred_continue = (
+            True  # discount head (official `pred_discount`); False uses γ everywhere
+        )
         self.reward_transform = "tanh"  # thesis eq. 3.14, official clip_rewards: tanh
         # Actor, paper eq. 6: ρ: "auto" = reinforce for Discrete, dynamics for Box (official
         # agent.py); actor_grad_mix = dynamics weight of "both"; entropy η 2e-3 (Atari 1e-3,
@@ -206,14 +208,18 @@ class DreamerV2Config(AlgorithmConfig):
         if self.is_multi_agent:
             e.append("multi-agent setups are not supported (single-agent only)")
         if self.model_size not in MODEL_SIZES:
-            e.append(f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}")
+            e.append(
+                f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}"
+            )
         if not isinstance(self.model_overrides, dict):
             e.append("model_overrides must be a dict of preset fields")
         else:
             unknown = sorted(set(self.model_overrides) - set(MODEL_SIZE_FIELDS))
             if unknown:
-                e.append(f"model_overrides keys {unknown} are unknown; allowed: "
-                         f"{', '.join(MODEL_SIZE_FIELDS)}")
+                e.append(
+                    f"model_overrides keys {unknown} are unknown; allowed: "
+                    f"{', '.join(MODEL_SIZE_FIELDS)}"
+                )
         if not 0.0 <= self.expl_noise <= 1.0:
             e.append(f"expl_noise={self.expl_noise} must lie in [0, 1]")
         if not (isinstance(self.batch_size_B, int) and self.batch_size_B >= 1):
@@ -221,7 +227,9 @@ class DreamerV2Config(AlgorithmConfig):
         if not (isinstance(self.batch_length_L, int) and self.batch_length_L >= 2):
             e.append(f"batch_length_L={self.batch_length_L!r} must be an int >= 2 (sequences)")
         if not (isinstance(self.horizon_H, int) and self.horizon_H >= 2):
-            e.append(f"horizon_H={self.horizon_H!r} must be an int >= 2 (the actor learns on t < H-1)")
+            e.append(
+                f"horizon_H={self.horizon_H!r} must be an int >= 2 (the actor learns on t < H-1)"
+            )
         if not 0.0 <= self.kl_balance <= 1.0:
             e.append(f"kl_balance={self.kl_balance} must lie in [0, 1]")
         if self.kl_free_nats < 0 or self.kl_scale < 0:
@@ -231,47 +239,67 @@ class DreamerV2Config(AlgorithmConfig):
         if not 0.0 <= self.lambda_ <= 1.0:
             e.append(f"lambda_={self.lambda_} must lie in [0, 1]")
         if self.actor_grad not in ACTOR_GRADS:
-            e.append(f"actor_grad={self.actor_grad!r} is unknown; allowed: {', '.join(ACTOR_GRADS)}")
+            e.append(
+                f"actor_grad={self.actor_grad!r} is unknown; allowed: {', '.join(ACTOR_GRADS)}"
+            )
         if not 0.0 <= self.actor_grad_mix <= 1.0:
             e.append(f"actor_grad_mix={self.actor_grad_mix} must lie in [0, 1]")
         if self.reward_transform not in REWARD_TRANSFORMS:
-            e.append(f"reward_transform={self.reward_transform!r} is unknown; allowed: "
-                     f"{', '.join(REWARD_TRANSFORMS)}")
+            e.append(
+                f"reward_transform={self.reward_transform!r} is unknown; allowed: "
+                f"{', '.join(REWARD_TRANSFORMS)}"
+            )
         for name in ("world_model_lr", "actor_lr", "critic_lr", "adam_eps", "grad_clip_norm"):
             value = getattr(self, name)
-            is_schedule = name.endswith("_lr") and isinstance(value, list | tuple)  # RLlib lr schedule
+            is_schedule = name.endswith("_lr") and isinstance(
+                value, list | tuple
+            )  # RLlib lr schedule
             if not is_schedule and not (isinstance(value, int | float) and value > 0):
                 e.append(f"{name}={value!r} must be > 0")
         if not 0.0 <= self.weight_decay < 1.0:
             e.append(f"weight_decay={self.weight_decay} must lie in [0, 1)")
         if not (isinstance(self.slow_critic_update, int) and self.slow_critic_update >= 1):
             e.append(f"slow_critic_update={self.slow_critic_update!r} must be an int >= 1")
-        if not (isinstance(self.max_consecutive_nonfinite, int) and self.max_consecutive_nonfinite >= 0):
+        if not (
+            isinstance(self.max_consecutive_nonfinite, int) and self.max_consecutive_nonfinite >= 0
+        ):
             e.append("max_consecutive_nonfinite must be an int >= 0")
         if self.training_ratio is not None and self.train_every is not None:
-            e.append(f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
-                     "both set; set one of them (the other None)")
+            e.append(
+                f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
+                "both set; set one of them (the other None)"
+            )
         if self.training_ratio is not None and not self.training_ratio > 0:
             e.append(f"training_ratio={self.training_ratio} must be > 0")
-        if self.train_every is not None and not (isinstance(self.train_every, int) and self.train_every >= 1):
+        if self.train_every is not None and not (
+            isinstance(self.train_every, int) and self.train_every >= 1
+        ):
             e.append(f"train_every={self.train_every!r} must be an int >= 1")
         if not (isinstance(self.train_steps, int) and self.train_steps >= 1):
             e.append(f"train_steps={self.train_steps!r} must be an int >= 1")
         if isinstance(self.batch_size_B, int) and isinstance(self.batch_length_L, int):
             rows = self.batch_size_B * self.batch_length_L
             if self.prefill_steps < rows:
-                e.append(f"prefill_steps={self.prefill_steps} must be >= batch_size_B·batch_length_L "
-                         f"= {rows} so that the first batch can be sampled")
+                e.append(
+                    f"prefill_steps={self.prefill_steps} must be >= batch_size_B·batch_length_L "
+                    f"= {rows} so that the first batch can be sampled"
+                )
             if self.replay_capacity < rows:
-                e.append(f"replay_capacity={self.replay_capacity} must be >= batch_size_B·batch_length_L = {rows}")
+                e.append(
+                    f"replay_capacity={self.replay_capacity} must be >= batch_size_B·batch_length_L = {rows}"
+                )
             if self.num_learners > 1 and self.batch_size_B % self.num_learners:
-                e.append(f"batch_size_B={self.batch_size_B} must be divisible by "
-                         f"num_learners={self.num_learners}")
+                e.append(
+                    f"batch_size_B={self.batch_size_B} must be divisible by "
+                    f"num_learners={self.num_learners}"
+                )
         if self.train_batch_size is not None:
             e.append("train_batch_size must stay None; use batch_size_B and batch_length_L")
         if getattr(self, "replay_buffer_config", None):
-            e.append("replay_buffer_config must stay empty; DreamerV2 owns its replay "
-                     "(replay_capacity, store_replay_in_checkpoint)")
+            e.append(
+                "replay_buffer_config must stay empty; DreamerV2 owns its replay "
+                "(replay_capacity, store_replay_in_checkpoint)"
+            )
         if self.rollout_fragment_length == "auto" or int(self.rollout_fragment_length) < 1:
             e.append("rollout_fragment_length must be an int >= 1 (env steps per env per sample)")
         if not self.normalize_actions:
@@ -387,8 +415,11 @@ class DreamerV2(Algorithm):
             self._counters["prefill_env_steps"] += self._sample(remaining, random_actions=True)
 
     def _refill(self) -> None:
-        logger.warning("DreamerV2: the checkpoint held no replay; refilling %d rows with random "
-                       "actions before training resumes", self._refill_rows)
+        logger.warning(
+            "DreamerV2: the checkpoint held no replay; refilling %d rows with random "
+            "actions before training resumes",
+            self._refill_rows,
+        )
         while self.replay_buffer.get_num_timesteps() < self._refill_rows:
             remaining = self._refill_rows - self.replay_buffer.get_num_timesteps()
             self._counters["prefill_env_steps"] += self._sample(remaining, random_actions=True)
@@ -455,8 +486,9 @@ class DreamerV2(Algorithm):
         state = super().get_state(components, not_components=not_components, **kwargs)
         state[_ALGO_STATE_KEY] = {
             "counters": dict(self._counters),
-            "replay": (self.replay_buffer.get_state()
-                       if self.config.store_replay_in_checkpoint else None),
+            "replay": (
+                self.replay_buffer.get_state() if self.config.store_replay_in_checkpoint else None
+            ),
         }
         return state
 

@@ -52,8 +52,11 @@ class DreamerV2TorchLearner(TorchLearner):
 
     def configure_optimizers_for_module(self, module_id: str, config=None) -> None:
         model = self._model(module_id)
-        lrs = {"world_model": config.world_model_lr, "actor": config.actor_lr,
-               "critic": config.critic_lr}
+        lrs = {
+            "world_model": config.world_model_lr,
+            "actor": config.actor_lr,
+            "critic": config.critic_lr,
+        }
         for name in OPTIMIZER_NAMES:
             params = list(getattr(model, name).parameters())
             self.register_optimizer(
@@ -74,8 +77,9 @@ class DreamerV2TorchLearner(TorchLearner):
                     self._model(module_id).update_slow_critic()
                 self._counters["num_slow_critic_copies"] = expected_copies
 
-    def compute_loss_for_module(self, *, module_id: str, config=None, batch: dict,
-                                fwd_out: dict) -> torch.Tensor:
+    def compute_loss_for_module(
+        self, *, module_id: str, config=None, batch: dict, fwd_out: dict
+    ) -> torch.Tensor:
         losses: dict[str, torch.Tensor] = fwd_out["losses"]
         metrics: dict[str, torch.Tensor] = fwd_out["metrics"]
         components = {f"loss/{k}": v for k, v in losses.items()}
@@ -104,19 +108,20 @@ class DreamerV2TorchLearner(TorchLearner):
                     inputs=list(params.values()), retain_graph=index < len(OPTIMIZER_NAMES) - 1
                 )
                 for ref, param in params.items():
-                    grads[ref] = (param.grad if param.grad is not None
-                                  else torch.zeros_like(param))
+                    grads[ref] = param.grad if param.grad is not None else torch.zeros_like(param)
         return grads
 
-    def postprocess_gradients_for_module(self, *, module_id: str, config=None,
-                                         module_gradients_dict: ParamDict) -> ParamDict:
+    def postprocess_gradients_for_module(
+        self, *, module_id: str, config=None, module_gradients_dict: ParamDict
+    ) -> ParamDict:
         if self._skip_step.get(module_id) or not module_gradients_dict:
             return module_gradients_dict
         norms = {}
         for name, optim in self.get_optimizers_for_module(module_id):
             group = self.filter_param_dict_for_optimizer(module_gradients_dict, optim)
-            norm = clip_gradients(group, grad_clip=config.grad_clip_norm,
-                                  grad_clip_by="global_norm")
+            norm = clip_gradients(
+                group, grad_clip=config.grad_clip_norm, grad_clip_by="global_norm"
+            )
             module_gradients_dict.update(group)
             norms[f"{name}_grad_norm"] = float(norm)
         finite = all(torch.isfinite(torch.as_tensor(v)) for v in norms.values())

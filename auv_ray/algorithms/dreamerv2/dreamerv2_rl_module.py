@@ -71,8 +71,9 @@ class DreamerV2TorchRLModule(TorchRLModule):
 
     def get_state(self, components=None, *, not_components=None, inference_only=False, **kwargs):
         """Weights, plus the sampling generators' state when the full module is saved."""
-        state = super().get_state(components, not_components=not_components,
-                                  inference_only=inference_only, **kwargs)
+        state = super().get_state(
+            components, not_components=not_components, inference_only=inference_only, **kwargs
+        )
         if not inference_only:
             state[_RNG_STATE_KEY] = {k: v.numpy() for k, v in self.model.get_rng_state().items()}
         return state
@@ -96,8 +97,10 @@ class DreamerV2TorchRLModule(TorchRLModule):
 
     def _forward_train(self, batch: dict[str, Any], **kwargs) -> dict[str, Any]:
         if self.loss_hyper is None:
-            raise ValueError("DreamerV2TorchRLModule has no 'dreamer_hyper' in its model_config; "
-                             "build it through DreamerV2Config to train")
+            raise ValueError(
+                "DreamerV2TorchRLModule has no 'dreamer_hyper' in its model_config; "
+                "build it through DreamerV2Config to train"
+            )
         losses, metrics = self.model.compute_losses(self._train_batch(batch), self.loss_hyper)
         return {"losses": losses, "metrics": metrics}
 

@@ -98,7 +98,9 @@ def kl_balanced_loss(
     return loss, kl_train_prior.detach().mean()
 
 
-def unit_normal_nll(prediction: torch.Tensor, target: torch.Tensor, event_dims: int) -> torch.Tensor:
+def unit_normal_nll(
+    prediction: torch.Tensor, target: torch.Tensor, event_dims: int
+) -> torch.Tensor:
     """−log N(target; prediction, 1) up to its constant, summed over the last ``event_dims`` axes.
 
     This is the official ``mse`` distribution (DistLayer 'mse'): ½·squared error per element.
@@ -173,9 +175,7 @@ def imagination_weights(discounts: torch.Tensor) -> torch.Tensor:
     return torch.cumprod(torch.cat([ones, discounts[..., :-1]], dim=-1), dim=-1)
 
 
-def critic_loss(
-    values: torch.Tensor, targets: torch.Tensor, weights: torch.Tensor
-) -> torch.Tensor:
+def critic_loss(values: torch.Tensor, targets: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
     """Critic regression, −mean(sg(w_t)·log N(sg(R_t); v(s_t), 1)) up to a constant.
 
     Args:

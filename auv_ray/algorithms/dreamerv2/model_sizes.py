@@ -68,8 +68,12 @@ def _uniform(deter, hidden, stoch, classes, cnn_depth, units, layers) -> ModelSi
 
 PRESETS: dict[str, ModelSize] = {
     "nano": _uniform(deter=32, hidden=32, stoch=4, classes=4, cnn_depth=4, units=32, layers=2),
-    "small": _uniform(deter=200, hidden=200, stoch=16, classes=16, cnn_depth=16, units=200, layers=2),
-    "thesis": _uniform(deter=200, hidden=200, stoch=32, classes=32, cnn_depth=48, units=400, layers=4),
+    "small": _uniform(
+        deter=200, hidden=200, stoch=16, classes=16, cnn_depth=16, units=200, layers=2
+    ),
+    "thesis": _uniform(
+        deter=200, hidden=200, stoch=32, classes=32, cnn_depth=48, units=400, layers=4
+    ),
 }
 
 _INT_FIELDS = [f.name for f in dataclasses.fields(ModelSize) if f.name != "min_std"]
@@ -88,7 +92,9 @@ def resolve_model_size(model_config: dict) -> ModelSize:
     for key, value in overrides.items():
         if key == "min_std":
             if not (isinstance(value, int | float) and value > 0):
-                raise ValueError(f"model_config['min_std'] must be a positive number, got {value!r}")
+                raise ValueError(
+                    f"model_config['min_std'] must be a positive number, got {value!r}"
+                )
         elif not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
             raise ValueError(f"model_config[{key!r}] must be a positive integer, got {value!r}")
     return dataclasses.replace(PRESETS[name], **overrides)

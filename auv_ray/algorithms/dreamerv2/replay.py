@@ -128,9 +128,11 @@ class DreamerReplayBuffer:
 
     def _add_chunk(self, episode, actions_in_env_space: bool) -> int:
         observations = episode.get_observations()
-        obs = {k: np.asarray(v) for k, v in observations.items()} if self._obs_is_dict else {
-            "": np.asarray(observations)
-        }
+        obs = (
+            {k: np.asarray(v) for k, v in observations.items()}
+            if self._obs_is_dict
+            else {"": np.asarray(observations)}
+        )
         actions = self._actions_to_rows(np.asarray(episode.get_actions()), actions_in_env_space)
         rewards = np.asarray(episode.get_rewards(), dtype=np.float32).reshape(-1)
         num_steps = len(rewards)
@@ -167,7 +169,9 @@ class DreamerReplayBuffer:
             return one_hot
         actions = actions.reshape(len(actions), self.action_dim).astype(np.float64)
         if in_env_space:
-            actions = 2.0 * (actions - self._action_low) / (self._action_high - self._action_low) - 1.0
+            actions = (
+                2.0 * (actions - self._action_low) / (self._action_high - self._action_low) - 1.0
+            )
         return np.clip(actions, -1.0, 1.0).astype(np.float32)
 
     def _evict(self) -> None:
@@ -224,7 +228,9 @@ class DreamerReplayBuffer:
                     is_terminated_B_L[b, filled + take - 1] = 1.0
                 filled += take
                 # Continue at the first stored row of an episode drawn by its size.
-                next_index = int(np.searchsorted(ends, self._rng.integers(self._num_rows), side="right"))
+                next_index = int(
+                    np.searchsorted(ends, self._rng.integers(self._num_rows), side="right")
+                )
                 flat = int(ends[next_index] - lengths[next_index])
         # A window start row is always a fresh start: its previous action and reward belong to
         # the unseen past, so they are zeroed like at an episode start (official ``obs_step``).
@@ -266,15 +272,17 @@ class DreamerReplayBuffer:
         index_of = {id(e): i for i, e in enumerate(self._episodes)}
         for e in self._episodes:
             rows = slice(e.start, e.rewards.size)
-            episodes.append({
-                "obs": {k: a.data[rows].copy() for k, a in e.obs.items()},
-                "prev_actions": e.prev_actions.data[rows].copy(),
-                "rewards": e.rewards.data[rows].copy(),
-                "trimmed": e.start > 0,
-                "terminated": e.terminated,
-                "done": e.done,
-                "next_t": e.next_t,
-            })
+            episodes.append(
+                {
+                    "obs": {k: a.data[rows].copy() for k, a in e.obs.items()},
+                    "prev_actions": e.prev_actions.data[rows].copy(),
+                    "rewards": e.rewards.data[rows].copy(),
+                    "trimmed": e.start > 0,
+                    "terminated": e.terminated,
+                    "done": e.done,
+                    "next_t": e.next_t,
+                }
+            )
         return {
             "capacity": self.capacity,
             "episodes": episodes,

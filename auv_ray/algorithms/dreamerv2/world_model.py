@@ -53,7 +53,9 @@ class WorldModel(nn.Module):
         super().__init__()
         self.obs_shapes = {k: tuple(int(d) for d in v) for k, v in obs_shapes.items()}
         self.action_dim = action_dim
-        self.encoder = MultiEncoder(self.obs_shapes, size.cnn_depth, size.mlp_units, size.mlp_layers)
+        self.encoder = MultiEncoder(
+            self.obs_shapes, size.cnn_depth, size.mlp_units, size.mlp_layers
+        )
         self.rssm = RSSM(
             self.encoder.embed_dim, action_dim, size.deter, size.hidden, size.stoch, size.classes
         )

@@ -9,8 +9,13 @@ from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
 
 def small_config(**training):
-    base = {"model_size": "nano", "batch_size_B": 4, "batch_length_L": 8, "horizon_H": 5,
-            "prefill_steps": 64}
+    base = {
+        "model_size": "nano",
+        "batch_size_B": 4,
+        "batch_length_L": 8,
+        "horizon_H": 5,
+        "prefill_steps": 64,
+    }
     base.update(training)
     return DreamerV2Config().environment("Pendulum-v1").training(**base)
 
@@ -87,8 +92,9 @@ def test_validate_rejects_unnormalised_actions_and_train_batch_size():
 
 def test_validate_checks_declared_spaces():
     config = small_config().environment(
-        observation_space=gym.spaces.Dict({"dense": gym.spaces.Box(-1, 1, (3,)),
-                                           "mode": gym.spaces.Discrete(3)}),
+        observation_space=gym.spaces.Dict(
+            {"dense": gym.spaces.Box(-1, 1, (3,)), "mode": gym.spaces.Discrete(3)}
+        ),
         action_space=gym.spaces.MultiDiscrete([2, 2]),
     )
     with pytest.raises(ValueError) as info:

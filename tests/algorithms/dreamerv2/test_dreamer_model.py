@@ -50,9 +50,16 @@ def test_compute_losses_finite_with_isolated_gradients(name):
         assert value.dim() == 0 and torch.isfinite(value)
     keys = ["obs"] if name != "dict_image_dense" else ["dense", "image"]
     for key in [f"wm/loss_{k}" for k in keys] + [
-        "wm/kl", "wm/prior_entropy", "wm/posterior_entropy", "wm/reward_loss",
-        "wm/continue_loss", "actor/loss", "actor/entropy", "critic/loss",
-        "imagined/return_mean", "imagined/value_mean",
+        "wm/kl",
+        "wm/prior_entropy",
+        "wm/posterior_entropy",
+        "wm/reward_loss",
+        "wm/continue_loss",
+        "actor/loss",
+        "actor/entropy",
+        "critic/loss",
+        "imagined/return_mean",
+        "imagined/value_mean",
     ]:
         assert key in metrics, key
     owners = {"world_model": "world_model", "actor": "actor", "critic": "critic"}
@@ -115,7 +122,9 @@ def test_continue_head_target_uses_terminated_not_truncated():
     gamma = 0.9
     with torch.no_grad():
         features = model.world_model.observe(
-            {"obs": batch["obs"]}, batch["prev_actions"], batch["is_first"],
+            {"obs": batch["obs"]},
+            batch["prev_actions"],
+            batch["is_first"],
             generator=model.generator("cpu"),
         )["features"]
         logits = model.world_model.continue_head(features)
@@ -226,7 +235,9 @@ def test_imagine_future_discrete_accepts_integer_actions():
     model = make_model(VECTOR_SPACE, DISCRETE_ACTIONS)
     batch = random_batch(VECTOR_SPACE, DISCRETE_ACTIONS, 2, 5)
     out = model.imagine_future(
-        batch["obs"][:, :2], batch["prev_actions"][:, :2].argmax(-1), batch["is_first"][:, :2],
+        batch["obs"][:, :2],
+        batch["prev_actions"][:, :2].argmax(-1),
+        batch["is_first"][:, :2],
         torch.tensor([[0, 1, 2], [2, 2, 0]]),
     )
     assert out["obs"].shape == (2, 5, 5)
@@ -265,8 +276,11 @@ def test_bad_configuration_raises_clear_errors():
     with pytest.raises(ValueError, match="loss_scales"):
         model.compute_losses(batch, {"loss_scales": {"image": 1.0}})
     flat = {**batch, "obs": batch["obs"][:, 0], "prev_actions": batch["prev_actions"][:, 0]}
-    flat.update(rewards=batch["rewards"][:, 0], is_first=batch["is_first"][:, 0],
-                is_terminated=batch["is_terminated"][:, 0])
+    flat.update(
+        rewards=batch["rewards"][:, 0],
+        is_first=batch["is_first"][:, 0],
+        is_terminated=batch["is_terminated"][:, 0],
+    )
     with pytest.raises(ValueError, match=r"\[B, L\]"):
         model.compute_losses(flat, HYPER)
 
@@ -274,12 +288,36 @@ def test_bad_configuration_raises_clear_errors():
 def test_parameter_counts_are_pinned():
     """Exact counts for the 64×64×3 image + 7-dense observation and a 2-d Box action."""
     expected = {
-        "nano": {"encoder": 12316, "rssm": 15328, "decoder": 65142, "reward": 2657,
-                 "continue": 2657, "actor": 2756, "critic": 2657, "total": 103513},
-        "small": {"encoder": 214840, "rssm": 619312, "decoder": 1257666, "reward": 131801,
-                  "continue": 131801, "actor": 132404, "critic": 131801, "total": 2619625},
-        "thesis": {"encoder": 2035712, "rssm": 1326448, "decoder": 10860618, "reward": 971601,
-                   "continue": 971601, "actor": 972804, "critic": 971601, "total": 18110385},
+        "nano": {
+            "encoder": 12316,
+            "rssm": 15328,
+            "decoder": 65142,
+            "reward": 2657,
+            "continue": 2657,
+            "actor": 2756,
+            "critic": 2657,
+            "total": 103513,
+        },
+        "small": {
+            "encoder": 214840,
+            "rssm": 619312,
+            "decoder": 1257666,
+            "reward": 131801,
+            "continue": 131801,
+            "actor": 132404,
+            "critic": 131801,
+            "total": 2619625,
+        },
+        "thesis": {
+            "encoder": 2035712,
+            "rssm": 1326448,
+            "decoder": 10860618,
+            "reward": 971601,
+            "continue": 971601,
+            "actor": 972804,
+            "critic": 971601,
+            "total": 18110385,
+        },
     }
     for size, want in expected.items():
         counts = DreamerV2Model(IMAGE_DENSE_SPACE, BOX_ACTIONS, {"model_size": size, "seed": 0})
@@ -294,7 +332,9 @@ def test_parameter_counts_are_pinned():
 
 def test_discrete_vector_nano_parameter_count():
     space = gym.spaces.Box(-np.inf, np.inf, (4,), np.float32)
-    counts = DreamerV2Model(space, gym.spaces.Discrete(2), {"model_size": "nano"}).parameter_counts()
+    counts = DreamerV2Model(
+        space, gym.spaces.Discrete(2), {"model_size": "nano"}
+    ).parameter_counts()
     assert counts["actor"] == (48 * 32 + 32) + (32 * 32 + 32) + (32 * 2 + 2)
 
 

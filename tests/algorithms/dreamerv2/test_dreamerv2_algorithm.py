@@ -44,14 +44,19 @@ def ray_session():
 
 
 def tiny_config(env, env_config=None, **training):
-    settings = {"model_size": "nano", "batch_size_B": B, "batch_length_L": L, "horizon_H": H,
-                "prefill_steps": PREFILL, "training_ratio": RATIO}
+    settings = {
+        "model_size": "nano",
+        "batch_size_B": B,
+        "batch_length_L": L,
+        "horizon_H": H,
+        "prefill_steps": PREFILL,
+        "training_ratio": RATIO,
+    }
     settings.update(training)
     return (
         DreamerV2Config()
         .environment(env, env_config=env_config or {})
-        .env_runners(num_env_runners=0, num_envs_per_env_runner=1,
-                     rollout_fragment_length=FRAGMENT)
+        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=FRAGMENT)
         .training(**settings)
         .reporting(min_sample_timesteps_per_iteration=32)
         .debugging(seed=0)
@@ -64,10 +69,21 @@ def learner_model(algo):
 
 def check_result(result, replay_holds_everything=True):
     learner = result["learners"][DEFAULT_MODULE_ID]
-    for key in ("wm/loss", "wm/kl", "wm/reward_loss", "wm/continue_loss", "actor/loss",
-                "critic/loss", "actor/entropy", "imagined/return_mean",
-                "world_model_grad_norm", "actor_grad_norm", "critic_grad_norm",
-                "num_updates_applied", "num_nonfinite_skipped"):
+    for key in (
+        "wm/loss",
+        "wm/kl",
+        "wm/reward_loss",
+        "wm/continue_loss",
+        "actor/loss",
+        "critic/loss",
+        "actor/entropy",
+        "imagined/return_mean",
+        "world_model_grad_norm",
+        "actor_grad_norm",
+        "critic_grad_norm",
+        "num_updates_applied",
+        "num_nonfinite_skipped",
+    ):
         assert key in learner, key
         assert math.isfinite(float(learner[key])), (key, learner[key])
     assert learner["num_nonfinite_skipped"] == 0
@@ -104,8 +120,9 @@ def test_three_iterations_train_with_finite_metrics(env, env_config):
 
 
 def test_two_env_runners_with_two_envs_each():
-    config = tiny_config("CartPole-v1").env_runners(num_env_runners=2, num_envs_per_env_runner=2,
-                                                    rollout_fragment_length=4)
+    config = tiny_config("CartPole-v1").env_runners(
+        num_env_runners=2, num_envs_per_env_runner=2, rollout_fragment_length=4
+    )
     algo = config.build_algo()
     try:
         for _ in range(2):
@@ -224,8 +241,9 @@ def test_rl_module_alone_loads_from_checkpoint_and_acts_statefully(tmp_path):
     hs = []
     for _ in range(4):
         batch_obs = {k: torch.as_tensor(v).unsqueeze(0) for k, v in obs.items()}
-        out = module.forward_inference({Columns.OBS: batch_obs, Columns.STATE_IN: state,
-                                        "is_first": is_first})
+        out = module.forward_inference(
+            {Columns.OBS: batch_obs, Columns.STATE_IN: state, "is_first": is_first}
+        )
         action = out[Columns.ACTIONS][0].numpy()
         assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
         state, is_first = out[Columns.STATE_OUT], torch.zeros(1)
@@ -237,13 +255,18 @@ def test_rl_module_alone_loads_from_checkpoint_and_acts_statefully(tmp_path):
     # is_first resets a carried state: h after the step equals the one from the initial state.
     batch_obs = {k: torch.as_tensor(v).unsqueeze(0) for k, v in obs.items()}
     fresh = {k: v.unsqueeze(0) for k, v in initial.items()}
-    from_fresh = module.forward_inference({Columns.OBS: batch_obs, Columns.STATE_IN: fresh,
-                                           "is_first": torch.ones(1)})
-    from_reset = module.forward_inference({Columns.OBS: batch_obs, Columns.STATE_IN: state,
-                                           "is_first": torch.ones(1)})
-    carried = module.forward_inference({Columns.OBS: batch_obs, Columns.STATE_IN: state,
-                                        "is_first": torch.zeros(1)})
-    torch.testing.assert_close(from_fresh[Columns.STATE_OUT]["h"], from_reset[Columns.STATE_OUT]["h"])
+    from_fresh = module.forward_inference(
+        {Columns.OBS: batch_obs, Columns.STATE_IN: fresh, "is_first": torch.ones(1)}
+    )
+    from_reset = module.forward_inference(
+        {Columns.OBS: batch_obs, Columns.STATE_IN: state, "is_first": torch.ones(1)}
+    )
+    carried = module.forward_inference(
+        {Columns.OBS: batch_obs, Columns.STATE_IN: state, "is_first": torch.zeros(1)}
+    )
+    torch.testing.assert_close(
+        from_fresh[Columns.STATE_OUT]["h"], from_reset[Columns.STATE_OUT]["h"]
+    )
     assert not torch.allclose(carried[Columns.STATE_OUT]["h"], from_fresh[Columns.STATE_OUT]["h"])
 
 

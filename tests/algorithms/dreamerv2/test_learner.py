@@ -19,8 +19,13 @@ ACT_SPACE = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
 
 def make_learner(**training):
     torch.set_num_threads(1)
-    settings = {"model_size": "nano", "batch_size_B": B, "batch_length_L": L, "horizon_H": 3,
-                "prefill_steps": B * L}
+    settings = {
+        "model_size": "nano",
+        "batch_size_B": B,
+        "batch_length_L": L,
+        "horizon_H": 3,
+        "prefill_steps": B * L,
+    }
     settings.update(training)
     config = (
         DreamerV2Config()
@@ -71,7 +76,9 @@ def test_three_adam_optimisers_over_disjoint_parameter_sets():
         params = {id(p) for g in optim.param_groups for p in g["params"]}
         assert params == {id(p) for p in getattr(model, name).parameters()}
     slow = {id(p) for p in model.slow_critic.parameters()}
-    assert not slow & {id(p) for o in optimizers.values() for g in o.param_groups for p in g["params"]}
+    assert not slow & {
+        id(p) for o in optimizers.values() for g in o.param_groups for p in g["params"]
+    }
 
 
 def test_each_optimiser_gets_the_gradient_of_its_own_loss_only():
@@ -85,7 +92,9 @@ def test_each_optimiser_gets_the_gradient_of_its_own_loss_only():
     for name in OPTIMIZER_NAMES:
         params = list(getattr(model, name).parameters())
         grads = torch.autograd.grad(losses[name], params, retain_graph=True, allow_unused=True)
-        expected[name] = [torch.zeros_like(p) if g is None else g for p, g in zip(params, grads, strict=True)]
+        expected[name] = [
+            torch.zeros_like(p) if g is None else g for p, g in zip(params, grads, strict=True)
+        ]
     loss_per_module = learner.compute_losses(fwd_out=fwd_out, batch=batch)
     grads = learner.compute_gradients(loss_per_module)
     for name in OPTIMIZER_NAMES:

@@ -172,7 +172,10 @@ def test_unit_normal_nll_sums_event_dims():
 
 def test_reconstruction_losses_are_half_sse_per_sample_averaged():
     gen = torch.Generator().manual_seed(7)
-    pred = {"image": torch.randn(4, 3, 2, 2, generator=gen), "dense": torch.randn(4, 5, generator=gen)}
+    pred = {
+        "image": torch.randn(4, 3, 2, 2, generator=gen),
+        "dense": torch.randn(4, 5, generator=gen),
+    }
     target = {k: torch.randn(v.shape, generator=gen) for k, v in pred.items()}
     got = L.reconstruction_losses(pred, target)
     for key in pred:

@@ -15,8 +15,11 @@ def test_gru_cell_matches_the_official_formula():
     cell = LayerNormGRUCell(input_dim=3, deter=4)
     x, h = torch.randn(2, 3), torch.randn(2, 4)
     parts = torch.nn.functional.layer_norm(
-        torch.cat([x, h], -1) @ cell.linear.weight.T + cell.linear.bias, (12,),
-        cell.norm.weight, cell.norm.bias, eps=1e-3,
+        torch.cat([x, h], -1) @ cell.linear.weight.T + cell.linear.bias,
+        (12,),
+        cell.norm.weight,
+        cell.norm.bias,
+        eps=1e-3,
     )
     reset, cand, update = parts[:, :4], parts[:, 4:8], parts[:, 8:]
     cand = torch.tanh(torch.sigmoid(reset) * cand)
@@ -26,8 +29,9 @@ def test_gru_cell_matches_the_official_formula():
 
 def test_encoder_cnn_sizes_and_preprocessing():
     assert conv_output_size(64) == 2
-    encoder = MultiEncoder({"image": (64, 64, 3), "dense": (7,)}, cnn_depth=48, mlp_units=400,
-                           mlp_layers=4)
+    encoder = MultiEncoder(
+        {"image": (64, 64, 3), "dense": (7,)}, cnn_depth=48, mlp_units=400, mlp_layers=4
+    )
     assert encoder.embed_dim == 2 * 2 * 384 + 400
     x = torch.zeros(1, 64, 64, 3, dtype=torch.uint8)
     sizes = []
@@ -39,15 +43,17 @@ def test_encoder_cnn_sizes_and_preprocessing():
     assert sizes == [31, 14, 6, 2]
     out = encoder({"image": x, "dense": torch.zeros(1, 7)})
     assert out.shape == (1, encoder.embed_dim)
-    inputs = encoder.preprocess({"image": torch.full((1, 64, 64, 3), 255, dtype=torch.uint8),
-                                 "dense": torch.zeros(1, 7)})
+    inputs = encoder.preprocess(
+        {"image": torch.full((1, 64, 64, 3), 255, dtype=torch.uint8), "dense": torch.zeros(1, 7)}
+    )
     assert inputs["image"].shape == (1, 3, 64, 64)
     torch.testing.assert_close(inputs["image"], torch.full((1, 3, 64, 64), 0.5))
 
 
 def test_decoder_upsamples_1_5_13_30_64_and_returns_hwc():
-    decoder = MultiDecoder(20, {"image": (64, 64, 3), "dense": (7,)}, cnn_depth=4, mlp_units=8,
-                           mlp_layers=2)
+    decoder = MultiDecoder(
+        20, {"image": (64, 64, 3), "dense": (7,)}, cnn_depth=4, mlp_units=8, mlp_layers=2
+    )
     h = decoder.cnn_in(torch.zeros(1, 20))[..., None, None]
     sizes = []
     for layer in decoder.cnn:

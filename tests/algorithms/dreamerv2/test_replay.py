@@ -52,7 +52,9 @@ def test_alignment_pinned_on_a_hand_made_episode():
                     assert batch["rewards"][b, t] == 0.0
                 else:
                     # a_{o-1} = 0.01 (o-1) in env units [-2, 2] -> agent units / 2.
-                    np.testing.assert_allclose(batch["prev_actions"][b, t, 0], 0.005 * (o - 1), atol=1e-6)
+                    np.testing.assert_allclose(
+                        batch["prev_actions"][b, t, 0], 0.005 * (o - 1), atol=1e-6
+                    )
                     assert batch["rewards"][b, t] == float(o)  # reward that led to obs o
                     assert int(batch["obs"][b, t - 1, 0]) == o - 1
                 assert batch["is_terminated"][b, t] == float(o == 5)
@@ -67,7 +69,9 @@ def test_is_first_at_every_junction_and_short_episodes_kept():
     assert batch["is_first"].sum() >= 16 * 10 / 3  # junctions inside every window
     for b in range(16):
         for t in range(1, 10):
-            same_episode_next_step = obs[b, t] // 100 == obs[b, t - 1] // 100 and obs[b, t] == obs[b, t - 1] + 1
+            same_episode_next_step = (
+                obs[b, t] // 100 == obs[b, t - 1] // 100 and obs[b, t] == obs[b, t - 1] + 1
+            )
             assert bool(batch["is_first"][b, t]) == (not same_episode_next_step)
             if batch["is_first"][b, t]:
                 assert obs[b, t] % 100 == 0  # a continuation starts at an episode's first row
@@ -88,9 +92,12 @@ def test_chunks_of_one_episode_are_concatenated():
         if k in (2, 4):
             chunks.append(episode)
             episode = episode.cut()
-        episode.add_env_step(observation=np.array([k + 1.0], np.float32),
-                             action=np.array([0.01 * k], np.float32), reward=k + 1.0,
-                             terminated=k == 5)
+        episode.add_env_step(
+            observation=np.array([k + 1.0], np.float32),
+            action=np.array([0.01 * k], np.float32),
+            reward=k + 1.0,
+            terminated=k == 5,
+        )
     chunks.append(episode)
     buffer = DreamerReplayBuffer(OBS_SPACE, ACT_SPACE, capacity=1000, seed=4)
     for chunk in chunks:
@@ -126,10 +133,12 @@ def test_discrete_actions_are_one_hot():
 
 
 def test_dict_observations_keep_dtypes():
-    space = gym.spaces.Dict({
-        "dense": gym.spaces.Box(-1, 1, (7,), np.float32),
-        "image": gym.spaces.Box(0, 255, (8, 8, 3), np.uint8),
-    })
+    space = gym.spaces.Dict(
+        {
+            "dense": gym.spaces.Box(-1, 1, (7,), np.float32),
+            "image": gym.spaces.Box(0, 255, (8, 8, 3), np.uint8),
+        }
+    )
     episode = SingleAgentEpisode(observation_space=space, action_space=ACT_SPACE)
     episode.add_env_reset(observation=space.sample())
     for _ in range(10):
@@ -138,7 +147,9 @@ def test_dict_observations_keep_dtypes():
     buffer = DreamerReplayBuffer(space, ACT_SPACE, capacity=100, seed=6)
     buffer.add([episode])
     batch = buffer.sample(2, 4)
-    assert batch["obs"]["image"].shape == (2, 4, 8, 8, 3) and batch["obs"]["image"].dtype == np.uint8
+    assert (
+        batch["obs"]["image"].shape == (2, 4, 8, 8, 3) and batch["obs"]["image"].dtype == np.uint8
+    )
     assert batch["obs"]["dense"].shape == (2, 4, 7) and batch["obs"]["dense"].dtype == np.float32
 
 
@@ -163,8 +174,9 @@ def test_state_round_trip_continues_identically():
     restored.set_state(state)
     assert restored.get_num_timesteps() == buffer.get_num_timesteps()
     continuation = open_episode.cut()
-    continuation.add_env_step(observation=np.array([4.0], np.float32),
-                              action=np.array([0.03], np.float32), reward=4.0)
+    continuation.add_env_step(
+        observation=np.array([4.0], np.float32), action=np.array([0.03], np.float32), reward=4.0
+    )
     continuation.to_numpy()
     for b in (buffer, restored):
         b.add([continuation])

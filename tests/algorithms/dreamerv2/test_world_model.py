@@ -49,7 +49,9 @@ def test_is_first_inside_the_window_cuts_the_dependence(world_model):
     out = _observe(world_model, obs, prev_actions, is_first)
     out2 = _observe(world_model, changed, prev_actions, is_first)
     assert not torch.equal(out["post_logits"][:, 0], out2["post_logits"][:, 0])
-    torch.testing.assert_close(out["post_logits"][:, 1:], out2["post_logits"][:, 1:], rtol=0, atol=0)
+    torch.testing.assert_close(
+        out["post_logits"][:, 1:], out2["post_logits"][:, 1:], rtol=0, atol=0
+    )
     # The previous action is reset as well: a non-zero prev action at an is_first step is ignored.
     noisy = prev_actions.clone()
     noisy[:, 1] = 0.7
@@ -64,7 +66,9 @@ def test_prev_action_at_t_changes_the_prior_at_t_not_before(world_model):
     changed[:, t] = -changed[:, t] + 0.5
     out = _observe(world_model, obs, prev_actions, is_first)
     out2 = _observe(world_model, obs, changed, is_first)
-    torch.testing.assert_close(out["prior_logits"][:, :t], out2["prior_logits"][:, :t], rtol=0, atol=0)
+    torch.testing.assert_close(
+        out["prior_logits"][:, :t], out2["prior_logits"][:, :t], rtol=0, atol=0
+    )
     assert not torch.allclose(out["prior_logits"][:, t], out2["prior_logits"][:, t])
 
 
@@ -111,7 +115,9 @@ def test_two_dimensional_and_mismatched_input_raise(world_model):
 
 
 def test_image_and_dense_observe_and_decode_shapes():
-    wm = DreamerV2Model(IMAGE_DENSE_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0}).world_model
+    wm = DreamerV2Model(
+        IMAGE_DENSE_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0}
+    ).world_model
     batch = random_batch(IMAGE_DENSE_SPACE, BOX_ACTIONS, 2, 4)
     out = wm.observe(batch["obs"], batch["prev_actions"], batch["is_first"])
     decoded = wm.decode(out["features"])

@@ -56,7 +56,9 @@ class MultiDecoder(nn.Module):
             depths = [4 * cnn_depth, 2 * cnn_depth, cnn_depth, channels]
             layers: list[nn.Module] = []
             in_channels = 32 * cnn_depth
-            for index, (kernel, out_channels) in enumerate(zip(DECONV_KERNELS, depths, strict=True)):
+            for index, (kernel, out_channels) in enumerate(
+                zip(DECONV_KERNELS, depths, strict=True)
+            ):
                 layers.append(nn.ConvTranspose2d(in_channels, out_channels, kernel, stride=2))
                 if index < len(DECONV_KERNELS) - 1:
                     layers.append(nn.ELU(inplace=True))

@@ -70,7 +70,10 @@ class MultiEncoder(nn.Module):
             in_channels = channels
             for index, kernel in enumerate(CNN_KERNELS):
                 out_channels = 2**index * cnn_depth
-                layers += [nn.Conv2d(in_channels, out_channels, kernel, stride=2), nn.ELU(inplace=True)]
+                layers += [
+                    nn.Conv2d(in_channels, out_channels, kernel, stride=2),
+                    nn.ELU(inplace=True),
+                ]
                 in_channels = out_channels
             self.cnn = nn.Sequential(*layers)
             out_h, out_w = conv_output_size(height), conv_output_size(width)

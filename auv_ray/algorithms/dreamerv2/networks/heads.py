@@ -34,7 +34,12 @@ class Actor(nn.Module):
     """
 
     def __init__(
-        self, feature_dim: int, action_dim: int, is_discrete: bool, units: int, layers: int,
+        self,
+        feature_dim: int,
+        action_dim: int,
+        is_discrete: bool,
+        units: int,
+        layers: int,
         min_std: float = 0.1,
     ):
         super().__init__()

@@ -114,7 +114,11 @@ class RSSM(nn.Module):
         state = {"h": state["h"] * keep, "z": state["z"] * keep}
         prior = self.img_step(state, prev_action * keep, sample, generator)
         logits = self.obs_dist(F.elu(self.obs_out(torch.cat([prior["h"], embed], dim=-1))))
-        post = {"h": prior["h"], "z": self.sample_latent(logits, sample, generator), "logits": logits}
+        post = {
+            "h": prior["h"],
+            "z": self.sample_latent(logits, sample, generator),
+            "logits": logits,
+        }
         return post, prior
 
     def observe(
@@ -142,7 +146,7 @@ class RSSM(nn.Module):
         w_img_in = self.img_in.weight
         action_in_B_L = F.linear(actions_B_L, w_img_in[:, stoch_dim:], self.img_in.bias)
         w_obs_out = self.obs_out.weight
-        embed_in_B_L = F.linear(embed_B_L, w_obs_out[:, self.deter:], self.obs_out.bias)
+        embed_in_B_L = F.linear(embed_B_L, w_obs_out[:, self.deter :], self.obs_out.bias)
         w_img_z = w_img_in[:, :stoch_dim]
         w_obs_h = w_obs_out[:, : self.deter]
         h, z = state["h"], state["z"]
