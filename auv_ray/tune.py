@@ -23,6 +23,7 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from auv_ray.experiments.storage import check_storage
 from auv_ray.experiments.sweeps import (
     ALGORITHMS,
     BUDGETS,
@@ -124,6 +125,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             max_concurrent_trials=args.max_concurrent_trials,
             storage_path=args.storage_path,
         )
+        if not args.dry_run:  # before Ray starts: a bad path fails in one line, not hours later
+            check_storage(plan.storage_path)
     except SweepConfigError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
