@@ -94,3 +94,25 @@ def test_relative_paths_are_made_absolute(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (info,) = find_checkpoints("sweep")
     assert info.module_path.is_absolute() and info.module_path.is_dir()
+
+
+class _RunsOnLoad:
+    """A pickle payload that touches a file when unpickled, as any pickled code could."""
+
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.touch, (self.marker,))
+
+
+def test_loading_a_checkpoint_runs_its_pickled_code_as_the_readme_warns(tmp_path):
+    folder = _checkpoint(tmp_path / "ckpt")
+    marker = tmp_path / "ran"
+    record = {"class": PPO, "ctor_args_and_kwargs": (({"env": "x"},), {}), "x": _RunsOnLoad(marker)}
+    (folder / "class_and_ctor_args.pkl").write_bytes(pickle.dumps(record))
+    find_checkpoints(folder)
+    assert marker.exists()
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    evaluation = readme.split("## Evaluating checkpoints", 1)[1].split("\n## ", 1)[0]
+    assert "A checkpoint is code: trust it like a script." in evaluation
