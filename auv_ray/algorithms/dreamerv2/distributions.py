@@ -124,6 +124,14 @@ class TruncatedNormalActor:
 
     def entropy(self) -> torch.Tensor:
         """Analytic entropy summed over the action axis; returns ``[...]``."""
+        return self.entropy_per_dim().sum(-1)
+
+    def entropy_per_dim(self) -> torch.Tensor:
+        """Analytic entropy of each action dimension; returns ``[..., action_dim]``.
+
+        A dimension whose location sits at a bound with the scale at ``min_std`` 0.1 has
+        entropy ≈ −1.58 nats: the signature of a saturated actor.
+        """
         pdf_alpha = torch.exp(-0.5 * self._alpha.square()) / math.sqrt(2.0 * math.pi)
         pdf_beta = torch.exp(-0.5 * self._beta.square()) / math.sqrt(2.0 * math.pi)
         per_dim = (
@@ -133,4 +141,4 @@ class TruncatedNormalActor:
             + self._z.log()
             + (self._alpha * pdf_alpha - self._beta * pdf_beta) / (2.0 * self._z)
         )
-        return per_dim.sum(-1)
+        return per_dim

@@ -77,6 +77,11 @@ DEFAULT_HYPER: dict = {
     "actor_entropy": 2e-3,  # η (official default 2e-3; DMC 1e-4; Atari 1e-3)
     "reward_transform": "tanh",  # squashing of reward-head targets (thesis eq. 3.14)
     "pred_continue": True,  # learn the continue head; otherwise disc = γ
+    # DreamerV3 technique, off in DreamerV2: divide the actor's returns by max(limit, S), S an
+    # EMA (decay) of the 5th–95th percentile range of the λ-returns (DreamerV3 eq. 7).
+    "return_normalization": False,
+    "return_norm_decay": 0.99,
+    "return_norm_limit": 1.0,
 }
 
 
@@ -189,6 +194,8 @@ class DreamerV2Model(nn.Module):
         self.update_slow_critic()
         for p in self.slow_critic.parameters():
             p.requires_grad_(False)
+        # EMA of the λ-returns' 5–95 % percentile range (used with ``return_normalization``).
+        self.register_buffer("return_range_ema", torch.zeros(()))
 
     # ---------------------------------------------------------------- bookkeeping
 
@@ -445,9 +452,19 @@ class DreamerV2Model(nn.Module):
         actions_N_Hm1 = traj["actions"][:, 1:-1].detach()
         log_probs = dist.log_prob(actions_N_Hm1)
         entropy = dist.entropy()
+        actor_returns_N_Hm1 = returns_N_H[:, 1:]
+        baseline_N_Hm1 = slow_values_N_H1[:, :-2].detach()
+        metrics: dict[str, torch.Tensor] = {}
+        if hyper["return_normalization"]:
+            scale = self._update_return_scale(returns_N_H, hyper)
+            actor_returns_N_Hm1, baseline_N_Hm1 = L.normalised_returns(
+                actor_returns_N_Hm1, baseline_N_Hm1, scale
+            )
+            metrics["imagined/return_range_ema"] = self.return_range_ema.clone()
+            metrics["imagined/return_scale"] = scale
         objective = L.actor_objective(
-            returns_N_H[:, 1:],
-            slow_values_N_H1[:, :-2].detach(),
+            actor_returns_N_Hm1,
+            baseline_N_Hm1,
             log_probs,
             actor_grad,
             float(hyper["actor_grad_mix"]),
@@ -455,7 +472,8 @@ class DreamerV2Model(nn.Module):
         actor_loss = L.actor_loss(
             objective, entropy, weights_N_H1[:, :-2], float(hyper["actor_entropy"])
         )
-        metrics = {
+        metrics.update(self._entropy_per_dim_metrics(dist))
+        metrics |= {
             "actor/loss": actor_loss,
             "actor/entropy": entropy.mean(),
             "critic/loss": critic_loss,
@@ -466,6 +484,21 @@ class DreamerV2Model(nn.Module):
             "imagined/discount_mean": disc_N_H1[:, 1:].mean(),
         }
         return actor_loss, critic_loss, metrics
+
+    @torch.no_grad()
+    def _update_return_scale(self, returns: torch.Tensor, hyper: dict) -> torch.Tensor:
+        """Moves the percentile-range EMA towards this batch's range; returns max(limit, EMA)."""
+        decay = float(hyper["return_norm_decay"])
+        batch_range = L.return_percentile_range(returns)
+        self.return_range_ema.mul_(decay).add_((1.0 - decay) * batch_range)
+        return self.return_range_ema.clamp_min(float(hyper["return_norm_limit"]))
+
+    def _entropy_per_dim_metrics(self, dist) -> dict[str, torch.Tensor]:
+        """``actor/entropy_dim<i>`` for Box actions (−1.58 per dimension means saturated)."""
+        if self.is_discrete:
+            return {}
+        per_dim = dist.entropy_per_dim().detach().flatten(0, -2).mean(0)
+        return {f"actor/entropy_dim{i}": value for i, value in enumerate(per_dim)}
 
     # ---------------------------------------------------------------- interpretability
 

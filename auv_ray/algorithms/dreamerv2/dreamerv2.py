@@ -46,7 +46,13 @@ logger = logging.getLogger(__name__)
 MODEL_SIZES = tuple(PRESETS)
 ACTOR_GRADS = ("auto", "dynamics", "reinforce", "both")
 REWARD_TRANSFORMS = ("tanh", "identity")
-_COUNTER_KEYS = ("prefill_env_steps", "regular_env_steps", "num_updates", "replayed_steps")
+_COUNTER_KEYS = (
+    "prefill_env_steps",
+    "regular_env_steps",
+    "num_updates",
+    "replayed_steps",
+    "pretrain_updates",
+)
 _ALGO_STATE_KEY = "dreamerv2"
 
 
@@ -96,6 +102,12 @@ class DreamerV2Config(AlgorithmConfig):
         self.actor_grad = "auto"
         self.actor_grad_mix = 0.1
         self.actor_entropy = 2e-3
+        # DreamerV3 return normalisation (Hafner et al. 2023, eq. 7), not part of DreamerV2:
+        # off by default. The actor's returns are divided by max(limit, S), S an EMA with
+        # `return_norm_decay` of the λ-returns' 5th–95th percentile range.
+        self.return_normalization = False
+        self.return_norm_decay = 0.99
+        self.return_norm_limit = 1.0
         # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each, decoupled weight
         # decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4; thesis: 1e-5 all).
         self.world_model_lr = 1e-4
@@ -110,6 +122,9 @@ class DreamerV2Config(AlgorithmConfig):
         # train_every = 5 env steps (thesis 10). training_ratio (replayed rows per env step)
         # replaces train_every when set; setting both is an error.
         self.prefill_steps = 10_000
+        # Official `pretrain`: gradient updates right after prefill (defaults 1, DMC 100); they
+        # are extra and owe nothing to the schedule.
+        self.pretrain_updates = 1
         self.training_ratio: float | None = None
         self.train_every: int | None = None
         self.train_steps = 1
@@ -152,6 +167,9 @@ class DreamerV2Config(AlgorithmConfig):
         actor_grad: str = NotProvided,
         actor_grad_mix: float = NotProvided,
         actor_entropy: float = NotProvided,
+        return_normalization: bool = NotProvided,
+        return_norm_decay: float = NotProvided,
+        return_norm_limit: float = NotProvided,
         world_model_lr: float = NotProvided,
         actor_lr: float = NotProvided,
         critic_lr: float = NotProvided,
@@ -161,6 +179,7 @@ class DreamerV2Config(AlgorithmConfig):
         slow_critic_update: int = NotProvided,
         max_consecutive_nonfinite: int = NotProvided,
         prefill_steps: int = NotProvided,
+        pretrain_updates: int = NotProvided,
         training_ratio: float | None = NotProvided,
         train_every: int | None = NotProvided,
         train_steps: int = NotProvided,
@@ -194,6 +213,9 @@ class DreamerV2Config(AlgorithmConfig):
             "actor_entropy": float(self.actor_entropy),
             "reward_transform": self.reward_transform,
             "pred_continue": bool(self.pred_continue),
+            "return_normalization": bool(self.return_normalization),
+            "return_norm_decay": float(self.return_norm_decay),
+            "return_norm_limit": float(self.return_norm_limit),
         }
 
     def validate(self) -> None:
@@ -275,6 +297,12 @@ class DreamerV2Config(AlgorithmConfig):
             isinstance(self.train_every, int) and self.train_every >= 1
         ):
             e.append(f"train_every={self.train_every!r} must be an int >= 1")
+        if not (isinstance(self.pretrain_updates, int) and self.pretrain_updates >= 0):
+            e.append(f"pretrain_updates={self.pretrain_updates!r} must be an int >= 0")
+        if not 0.0 <= self.return_norm_decay < 1.0:
+            e.append(f"return_norm_decay={self.return_norm_decay} must lie in [0, 1)")
+        if not self.return_norm_limit > 0.0:
+            e.append(f"return_norm_limit={self.return_norm_limit} must be > 0")
         if not (isinstance(self.train_steps, int) and self.train_steps >= 1):
             e.append(f"train_steps={self.train_steps!r} must be an int >= 1")
         if isinstance(self.batch_size_B, int) and isinstance(self.batch_length_L, int):
@@ -392,6 +420,8 @@ class DreamerV2(Algorithm):
             self._prefill()
         if self._refill_rows:
             self._refill()
+        if self._counters["pretrain_updates"] < cfg.pretrain_updates:
+            self._pretrain()
         steps_per_round = (
             int(cfg.rollout_fragment_length)
             * cfg.num_envs_per_env_runner
@@ -413,6 +443,17 @@ class DreamerV2(Algorithm):
         while self._counters["prefill_env_steps"] < self.config.prefill_steps:
             remaining = self.config.prefill_steps - self._counters["prefill_env_steps"]
             self._counters["prefill_env_steps"] += self._sample(remaining, random_actions=True)
+
+    def _pretrain(self) -> None:
+        """The official ``pretrain`` burst: updates on the prefill data before acting."""
+        remaining = self.config.pretrain_updates - self._counters["pretrain_updates"]
+        logger.info("DreamerV2 pretrain: %d updates on the prefill data", remaining)
+        for _ in range(remaining):
+            self._update_once()
+            self._counters["pretrain_updates"] += 1
+        self.env_runner_group.sync_weights(
+            from_worker_or_learner_group=self.learner_group, inference_only=True
+        )
 
     def _refill(self) -> None:
         logger.warning(
@@ -438,7 +479,8 @@ class DreamerV2(Algorithm):
         return self.replay_buffer.add(episodes, actions_in_env_space=random_actions)
 
     def _updates_owed(self) -> int:
-        """Updates due for the regular (non-prefill) env steps, minus those already done."""
+        """Updates due for the regular (non-prefill) env steps, minus those already done
+        (pretrain updates are extra and not subtracted)."""
         mode, value = self.config.schedule
         env_steps = self._counters["regular_env_steps"]
         if mode == "ratio":
@@ -446,7 +488,8 @@ class DreamerV2(Algorithm):
             due = math.floor(value * env_steps / rows + 1e-9)
         else:
             due = int(env_steps // value) * self.config.train_steps
-        return max(0, due - self._counters["num_updates"])
+        scheduled = self._counters["num_updates"] - self._counters["pretrain_updates"]
+        return max(0, due - scheduled)
 
     def _update_once(self) -> None:
         cfg = self.config
@@ -474,6 +517,7 @@ class DreamerV2(Algorithm):
                 "num_env_steps_regular": regular,
                 "num_env_steps_total": regular + c["prefill_env_steps"],
                 "num_updates_lifetime": c["num_updates"],
+                "num_pretrain_updates": c["pretrain_updates"],
                 "num_replayed_steps_lifetime": c["replayed_steps"],
                 "actual_training_ratio": c["replayed_steps"] / regular if regular else 0.0,
             },
@@ -497,7 +541,8 @@ class DreamerV2(Algorithm):
         extra = state.get(_ALGO_STATE_KEY)
         if extra is None:
             return
-        self._counters = {k: int(extra["counters"][k]) for k in _COUNTER_KEYS}
+        # Checkpoints written before a counter existed restore it as 0.
+        self._counters = {k: int(extra["counters"].get(k, 0)) for k in _COUNTER_KEYS}
         if extra["replay"] is not None:
             self.replay_buffer.set_state(extra["replay"])
             self._refill_rows = 0

@@ -221,3 +221,32 @@ def actor_loss(
 ) -> torch.Tensor:
     """``−mean(sg(w_t) · (obj_t + η·H[π_t]))`` over t = 0..H−2 (all inputs ``[N, H−1]``)."""
     return -(weights.detach() * (objective + entropy_scale * entropy)).mean()
+
+
+def return_percentile_range(
+    returns: torch.Tensor, low: float = 0.05, high: float = 0.95
+) -> torch.Tensor:
+    """Spread ``P_high − P_low`` of the (detached) λ-returns over all their elements.
+
+    DreamerV3's return normalisation (Hafner et al. 2023, eq. 7; official ``retnorm: perc``,
+    5th and 95th percentiles) tracks an EMA of this range and divides the actor's return signal
+    by ``max(limit, EMA)``; it is not part of DreamerV2 and is off by default here.
+    """
+    if not 0.0 <= low < high <= 1.0:
+        raise ValueError(f"percentiles must satisfy 0 <= low < high <= 1, got {low}, {high}")
+    flat = returns.detach().flatten().float()
+    quantiles = torch.quantile(flat, torch.tensor([low, high], device=flat.device))
+    return quantiles[1] - quantiles[0]
+
+
+def normalised_returns(
+    returns: torch.Tensor, baseline: torch.Tensor, scale: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Returns and baseline divided by the (detached) normalisation scale ``max(limit, EMA)``.
+
+    Dividing both keeps the REINFORCE advantage ``(R − v')/scale`` and scales the dynamics
+    objective's gradient by ``1/scale``, so the entropy bonus keeps its weight however large the
+    returns grow.
+    """
+    scale = scale.detach()
+    return returns / scale, baseline / scale

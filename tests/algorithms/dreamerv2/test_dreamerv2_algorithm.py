@@ -91,7 +91,9 @@ def check_result(result, replay_holds_everything=True):
     assert prefill >= PREFILL
     assert result["num_env_steps_total"] == prefill + regular
     updates = result["num_updates_lifetime"]
-    assert updates == math.floor(RATIO * regular / (B * L) + 1e-9)
+    pretrain = result["num_pretrain_updates"]
+    assert pretrain == 1  # the official `pretrain: 1` burst after prefill
+    assert updates == math.floor(RATIO * regular / (B * L) + 1e-9) + pretrain
     assert result["num_replayed_steps_lifetime"] == updates * B * L
     assert result["actual_training_ratio"] == pytest.approx(updates * B * L / regular)
     if replay_holds_everything:

@@ -1,0 +1,442 @@
+"""Which settings let DreamerV2 learn auv_ray/PathFollowing-v0: arms side by side, same seeds and budget.
+
+Every arm trains DreamerV2 (``small`` model, dense observation, one process and one CPU per arm)
+for the same number of env steps (prefill included) and the same training seeds, and is evaluated
+greedily every ``--eval-every`` env steps on held-out seeds (``EVAL_SEED`` + i, never used in
+training) on the task as defined (2000-step limit, −2000 return threshold), whatever the arm's
+training episodes were. Per evaluation it logs, besides success and return:
+
+* the actor's entropy per action dimension on replay states (−1.58 nats is a dimension pinned to
+  a bound at ``min_std``: a saturated actor);
+* the mean thrust fraction (a0 + 1)/2 of the greedy action on replay states whose heading error
+  to the look-ahead point is small (|χ| < 45°) and large (|χ| > 90°).
+
+Usage::
+
+    python benchmarks/dreamer_ablation.py --out results/ablation --parallel 2          # all arms
+    python benchmarks/dreamer_ablation.py --out results/ablation --arms current probe  # some
+    python benchmarks/dreamer_ablation.py --out results/ablation --resume              # skip done
+    python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
+        --results-dir benchmarks/results/dreamer_ablation                               # table + PNG
+
+An arm-seed is done when ``<out>/<arm>/seed<k>/final.json`` exists; ``--resume`` skips those.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+import numpy as np  # noqa: E402
+
+PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
+TRAIN_ENV = "auv_ray/PathFollowing-v0-ablation-train"
+OBSERVATION = {"observation": {"image": False}}  # the 7 dense features
+EVAL_SEED = 500_000  # evaluation episode i uses seed EVAL_SEED + i
+HEADING_FEATURE = 4  # dense index of the heading error to the look-ahead point, scaled by 1/π
+SMALL_HEADING_RAD, LARGE_HEADING_RAD = math.pi / 4, math.pi / 2
+
+#: The settings with which DreamerV2 idled (benchmarks/dreamer_learning.py before the fix).
+CURRENT = {
+    "model_size": "small",
+    "batch_size_B": 16,
+    "batch_length_L": 32,
+    "horizon_H": 15,
+    "reward_transform": "tanh",
+    "actor_entropy": 1e-4,
+    "world_model_lr": 3e-4,
+    "actor_lr": 8e-5,
+    "critic_lr": 8e-5,
+    "gamma": 0.995,
+    "prefill_steps": 5000,
+    "train_every": 10,
+    "pretrain_updates": 0,
+}
+#: The five changes of the first probe, as (training settings, training-env settings).
+PROBE_TRAINING = {"actor_entropy": 3e-3, "train_every": 5, "prefill_steps": 3000, "gamma": 0.99}
+PROBE_EPISODES = {"max_episode_steps": 300}
+
+
+@dataclass(frozen=True)
+class Arm:
+    name: str
+    what: str
+    training: dict = field(default_factory=dict)  # over CURRENT
+    episodes: dict = field(default_factory=dict)  # training env only
+
+
+def _probe(name: str, what: str, training=None, episodes=None, drop=()) -> Arm:
+    t = {**PROBE_TRAINING, **(training or {})}
+    e = {**PROBE_EPISODES, **(episodes or {})}
+    for key in drop:
+        t.pop(key, None)
+        e.pop(key, None)
+    return Arm(name, what, t, e)
+
+
+#: In order of importance: the first seven name which of the probe's changes matter.
+ARMS = (
+    Arm("current", "the shipped settings that idled"),
+    _probe("probe", "the five changes together"),
+    _probe(
+        "probe-no-cap", "probe without the 300-step training episodes", drop=["max_episode_steps"]
+    ),
+    _probe("probe-no-entropy", "probe with actor_entropy 1e-4", drop=["actor_entropy"]),
+    _probe("probe-no-every5", "probe with an update every 10 env steps", drop=["train_every"]),
+    _probe("probe-no-prefill", "probe with prefill 5000", drop=["prefill_steps"]),
+    _probe("probe-no-gamma", "probe with gamma 0.995", drop=["gamma"]),
+    _probe(
+        "probe-retnorm", "probe + DreamerV3 return normalisation", {"return_normalization": True}
+    ),
+    Arm(
+        "current-retnorm",
+        "current + DreamerV3 return normalisation",
+        {"return_normalization": True},
+    ),
+    _probe(
+        "probe-pretrain",
+        "probe + pretrain 100 + an update every 3",
+        {"pretrain_updates": 100, "train_every": 3},
+    ),
+    _probe("probe-reinforce", "probe with actor_grad reinforce", {"actor_grad": "reinforce"}),
+    _probe("probe-both", "probe with actor_grad both (mix 0.1)", {"actor_grad": "both"}),
+    _probe("probe-noise", "probe + expl_noise 0.3", {"expl_noise": 0.3}),
+    _probe(
+        "probe-threshold",
+        "probe, training episodes end below return −300 instead of at 300 steps",
+        episodes={"min_cumulative_reward": -300.0},
+        drop=["max_episode_steps"],
+    ),
+)
+ARMS_BY_NAME = {arm.name: arm for arm in ARMS}
+
+CURVE_COLUMNS = (
+    "env_steps",
+    "wall_s",
+    "updates",
+    "eval_success_rate",
+    "eval_return_mean",
+    "entropy_dim0",
+    "entropy_dim1",
+    "thrust_small_heading",
+    "thrust_large_heading",
+    "train_episode_return_mean",
+    "wm_loss",
+)
+CURVE_KEYS = ("eval_success_rate", "eval_return_mean", "entropy_dim0")  # the three panels
+
+
+# ---------------------------------------------------------------------- one arm (subprocess)
+def _make_env(env_config: dict):
+    import gymnasium as gym
+
+    import auv_ray.envs  # noqa: F401  (registers the auv_ray/* ids)
+
+    return gym.make(PATH_FOLLOWING, config=dict(env_config))
+
+
+def build_config(arm: Arm, seed: int, eval_every: int):
+    from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+
+    training = {**CURRENT, **arm.training}
+    return (
+        DreamerV2Config()
+        .environment(TRAIN_ENV, env_config={**OBSERVATION, **arm.episodes})
+        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=10)
+        .training(**training)
+        .reporting(min_sample_timesteps_per_iteration=eval_every)
+        .debugging(seed=seed)
+    )
+
+
+def evaluate(module, env, episodes: int) -> dict:
+    """Greedy stateful episodes on seeds EVAL_SEED + i: success flags and returns."""
+    from auv_ray.evaluation.policy import ModulePolicy
+
+    policy = ModulePolicy(module, env.action_space)
+    returns, successes = [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=EVAL_SEED + k)
+        policy.reset(EVAL_SEED + k)
+        done, total, info = False, 0.0, {}
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+        successes.append(bool(info.get("reached_goal")) and not info.get("collision"))
+    return {"returns": returns, "successes": successes}
+
+
+def replay_diagnostics(algo, num_windows: int = 32, length: int = 32) -> dict:
+    """Actor entropy per action dim and mean greedy thrust by heading error, on replay states.
+
+    Uses its own generators (replay index stream and latent sampling) so that the training
+    run is not perturbed.
+    """
+    import torch
+    from ray.rllib.core import DEFAULT_MODULE_ID
+
+    replay = algo.replay_buffer
+    saved = replay._rng.bit_generator.state
+    try:
+        sample = replay.sample(num_windows, length)
+    finally:
+        replay._rng.bit_generator.state = saved
+    model = algo.learner_group._learner.module[DEFAULT_MODULE_ID].unwrapped().model
+    generator = torch.Generator().manual_seed(0)
+    with torch.no_grad():
+        obs = {k: torch.as_tensor(v) for k, v in sample["obs"].items()}
+        post = model.world_model.observe(
+            obs,
+            torch.as_tensor(sample["prev_actions"]),
+            torch.as_tensor(sample["is_first"]),
+            generator=generator,
+        )
+        dist = model.actor.dist(model.actor(post["features"]))
+        entropy = dist.entropy_per_dim().flatten(0, 1).mean(0).numpy()
+        thrust = ((dist.mode()[..., 0] + 1.0) / 2.0).flatten().numpy()
+    heading = np.abs(sample["obs"]["dense"][..., HEADING_FEATURE].reshape(-1) * math.pi)
+    small, large = heading < SMALL_HEADING_RAD, heading > LARGE_HEADING_RAD
+    return {
+        "entropy_dim0": float(entropy[0]),
+        "entropy_dim1": float(entropy[1]),
+        "thrust_small_heading": float(thrust[small].mean()) if small.any() else math.nan,
+        "thrust_large_heading": float(thrust[large].mean()) if large.any() else math.nan,
+    }
+
+
+def run_arm(arm: Arm, seed: int, args) -> None:
+    import ray
+    import torch
+    from ray.rllib.core import DEFAULT_MODULE_ID
+    from ray.tune import register_env
+
+    torch.set_num_threads(1)
+    out = args.out / arm.name / f"seed{seed}"
+    out.mkdir(parents=True, exist_ok=True)
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    register_env(TRAIN_ENV, _make_env)
+    algo = build_config(arm, seed, args.eval_every).build_algo()
+    eval_env = _make_env(OBSERVATION)  # the task as defined, whatever the arm trains on
+    rows, start = [], time.time()
+    try:
+        while True:
+            result = algo.train()
+            env_steps = int(result["num_env_steps_total"])
+            module = algo.get_module(DEFAULT_MODULE_ID)
+            final = env_steps >= args.env_steps
+            episodes = args.final_episodes if final else args.eval_episodes
+            evaluation = evaluate(module, eval_env, episodes)
+            learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
+            row = {
+                "env_steps": env_steps,
+                "wall_s": round(time.time() - start, 1),
+                "updates": int(result["num_updates_lifetime"]),
+                "eval_success_rate": float(np.mean(evaluation["successes"])),
+                "eval_return_mean": float(np.mean(evaluation["returns"])),
+                **replay_diagnostics(algo),
+                "train_episode_return_mean": float(
+                    result["env_runners"].get("episode_return_mean", math.nan)
+                ),
+                "wm_loss": float(learner.get("wm/loss", math.nan)),
+            }
+            rows.append(row)
+            print(json.dumps({"arm": arm.name, "seed": seed, **row}), flush=True)
+            with (out / "curve.csv").open("w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
+                writer.writeheader()
+                writer.writerows(rows)
+            if final:
+                break
+        summary = {
+            "arm": arm.name,
+            "what": arm.what,
+            "seed": seed,
+            "training": {**CURRENT, **arm.training},
+            "training_episodes": arm.episodes,
+            "evaluation_seeds": [EVAL_SEED, EVAL_SEED + args.final_episodes - 1],
+            **rows[-1],
+            "episodes": evaluation,
+        }
+        (out / "final.json").write_text(json.dumps(summary, indent=1))
+    finally:
+        algo.stop()
+        ray.shutdown()
+
+
+# ---------------------------------------------------------------------- driver
+def _launch(arm: str, seed: int, args) -> int:
+    log = args.out / arm / f"seed{seed}" / "log.txt"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [
+        sys.executable,
+        __file__,
+        "--child",
+        arm,
+        str(seed),
+        "--out",
+        str(args.out),
+        "--env-steps",
+        str(args.env_steps),
+        "--eval-every",
+        str(args.eval_every),
+        "--eval-episodes",
+        str(args.eval_episodes),
+        "--final-episodes",
+        str(args.final_episodes),
+    ]
+    with log.open("w") as f:
+        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
+    print(f"{arm} seed {seed}: exit {code} ({log})", flush=True)
+    return code
+
+
+def wilson_interval(successes: int, n: int) -> tuple[float, float]:
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return math.nan, math.nan
+    ci = binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def summarize(args) -> None:
+    """``ablation.csv`` / ``ablation.md`` (one row per arm-seed) and ``curves.png``."""
+    results = args.results_dir or args.out
+    results.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for arm in ARMS:
+        for final in sorted((args.out / arm.name).glob("seed*/final.json")):
+            data = json.loads(final.read_text())
+            successes = int(sum(data["episodes"]["successes"]))
+            n = len(data["episodes"]["successes"])
+            low, high = wilson_interval(successes, n)
+            rows.append(
+                {
+                    "arm": arm.name,
+                    "seed": data["seed"],
+                    "env_steps": data["env_steps"],
+                    "updates": data["updates"],
+                    "success": successes / n,
+                    "success_ci_low": low,
+                    "success_ci_high": high,
+                    "episodes": n,
+                    "return_mean": data["eval_return_mean"],
+                    "entropy_dim0": data["entropy_dim0"],
+                    "entropy_dim1": data["entropy_dim1"],
+                    "thrust_small_heading": data["thrust_small_heading"],
+                    "thrust_large_heading": data["thrust_large_heading"],
+                    "wall_min": data["wall_s"] / 60.0,
+                    "what": arm.what,
+                }
+            )
+    if not rows:
+        raise SystemExit(f"no finished arms under {args.out}")
+    with (results / "ablation.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    header = (
+        "| arm | seed | success [95 % CI] | return | entropy a0 / a1 | thrust |χ|<45° / >90° "
+        "| env steps | updates | wall [min] |\n|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = [
+        f"| {r['arm']} | {r['seed']} | {r['success']:.0%} [{r['success_ci_low']:.0%}, "
+        f"{r['success_ci_high']:.0%}] ({r['episodes']} ep.) | {r['return_mean']:.0f} | "
+        f"{r['entropy_dim0']:.2f} / {r['entropy_dim1']:.2f} | "
+        f"{r['thrust_small_heading']:.2f} / {r['thrust_large_heading']:.2f} | "
+        f"{r['env_steps']} | {r['updates']} | {r['wall_min']:.1f} |"
+        for r in rows
+    ]
+    (results / "ablation.md").write_text(header + "\n".join(lines) + "\n")
+    print(header + "\n".join(lines))
+    _plot_curves(args.out, results / "curves.png")
+
+
+def _plot_curves(out: Path, png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    for arm in ARMS:
+        for curve in sorted((out / arm.name).glob("seed*/curve.csv")):
+            with curve.open() as f:
+                data = list(csv.DictReader(f))
+            if not data:
+                continue
+            steps = [int(r["env_steps"]) for r in data]
+            label = f"{arm.name} ({curve.parent.name})"
+            for ax, key in zip(axes, CURVE_KEYS, strict=True):
+                ax.plot(steps, [float(r[key]) for r in data], "o-", ms=3, label=label)
+    titles = ("greedy success (held-out seeds)", "greedy return", "actor entropy, thrust dim")
+    for ax, title in zip(axes, titles, strict=True):
+        ax.set_title(title)
+        ax.set_xlabel("env steps (prefill included)")
+    axes[2].axhline(-1.577, color="k", ls="--", lw=1, label="saturated (−1.58)")
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/dreamer_ablation"))
+    parser.add_argument("--arms", nargs="*", choices=sorted(ARMS_BY_NAME), help="default: all")
+    parser.add_argument("--seeds", type=int, nargs="*", default=[0])
+    parser.add_argument("--env-steps", type=int, default=6000, help="per arm, prefill included")
+    parser.add_argument("--eval-every", type=int, default=1000)
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--final-episodes", type=int, default=20)
+    parser.add_argument("--parallel", type=int, default=2, help="arms trained at once")
+    parser.add_argument("--resume", action="store_true", help="skip arm-seeds already finished")
+    parser.add_argument("--summarize", action="store_true")
+    parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
+    parser.add_argument("--child", nargs=2, metavar=("ARM", "SEED"), help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    if args.child:
+        run_arm(ARMS_BY_NAME[args.child[0]], int(args.child[1]), args)
+        return
+    if args.summarize:
+        summarize(args)
+        return
+    jobs = [
+        (arm, seed)
+        for arm in (args.arms or [a.name for a in ARMS])
+        for seed in args.seeds
+        if not (args.resume and (args.out / arm / f"seed{seed}" / "final.json").exists())
+    ]
+    existing = [j for j in jobs if (args.out / j[0] / f"seed{j[1]}" / "final.json").exists()]
+    if existing:
+        raise SystemExit(
+            f"{len(existing)} arm-seeds already finished under {args.out}; "
+            "pass --resume to skip them"
+        )
+    with ThreadPoolExecutor(max_workers=max(1, args.parallel)) as pool:
+        codes = list(pool.map(lambda job: _launch(job[0], job[1], args), jobs))
+    failed = [job for job, code in zip(jobs, codes, strict=True) if code]
+    if failed:
+        raise SystemExit(f"failed arm-seeds: {failed}")
+
+
+if __name__ == "__main__":
+    main()
