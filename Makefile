@@ -37,8 +37,12 @@ test-slow: $(STAMP)
 run: $(STAMP)
 	$(BIN)/python -m auv_ray.tune --sweep seeds --budget quick
 
+## Style: the formatter's verdict, then the linter (line length 100, complexity <= 12).
+LINT_PATHS := auv_ray tests benchmarks scripts docker
+
 lint: $(STAMP)
-	$(BIN)/python -m ruff check auv_ray tests benchmarks
+	$(BIN)/python -m ruff format --check $(LINT_PATHS)
+	$(BIN)/python -m ruff check $(LINT_PATHS)
 
 benchmarks: $(STAMP)
 	$(BIN)/python benchmarks/env_step.py

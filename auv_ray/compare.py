@@ -184,10 +184,11 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
         f"# Algorithm comparison: `{results_dir}`",
         "",
         "Final values are each trial's last reported training metrics (running means over the env "
-        "runners' latest episodes); brackets are 95 % Student-t intervals across seeds (rates clipped "
-        "to [0, 100] %); (n=k): only k seeds had finished an episode.",
+        "runners' latest episodes); brackets are 95 % Student-t intervals across seeds "
+        "(rates clipped to [0, 100] %); (n=k): only k seeds had finished an episode.",
         "",
-        "| algorithm | seeds | success rate | collision rate | episode return | env steps | wall time [s] |",
+        "| algorithm | seeds | success rate | collision rate | episode return | env steps "
+        "| wall time [s] |",
         "|---|---|---|---|---|---|---|",
     ]
     for algorithm, entry in summary["algorithms"].items():
@@ -210,17 +211,20 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
     )
     lines += [
         "",
-        "Published rows are the papers' numbers (thesis: 500 evaluation episodes of one run), not this sweep's.",
+        "Published rows are the papers' numbers (thesis: 500 evaluation episodes of one run), "
+        "not this sweep's.",
         "",
         "## Trials",
         "",
-        "| trial | algorithm | seed | iterations | env steps | wall time [s] | success | collisions | return |",
+        "| trial | algorithm | seed | iterations | env steps | wall time [s] | success "
+        "| collisions | return |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in summary["trials"]:
         lines.append(
             f"| {row['trial'][:60]} | {row['algorithm']} | {row['seed']} | {row['iterations']} | "
-            f"{row['env_steps']:.0f} | {row['time_total_s']:.0f} | {_fraction(row['success_rate'])} | "
+            f"{row['env_steps']:.0f} | {row['time_total_s']:.0f} | "
+            f"{_fraction(row['success_rate'])} | "
             f"{_fraction(row['collision_rate'])} | {row['episode_return']:.1f} |"
         )
     lines += ["", "![learning curves](learning_curves.png)", ""]

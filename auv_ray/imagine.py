@@ -68,7 +68,8 @@ def load_world_model(module_path: Path):
     module = RLModule.from_checkpoint(str(module_path))
     if not isinstance(module, DreamerV2TorchRLModule):
         raise CheckpointError(
-            f"{module_path} holds a {type(module).__name__}; imagine needs a {DREAMER_ALGORITHM} checkpoint"
+            f"{module_path} holds a {type(module).__name__}; "
+            f"imagine needs a {DREAMER_ALGORITHM} checkpoint"
         )
     module.eval()
     return module.model
@@ -89,7 +90,8 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
     obs, _ = env.reset(seed=seed)
     if not isinstance(obs, dict):
         raise CheckpointError(
-            f"imagine pictures Dict observations (image and dense); the env gives {type(obs).__name__}"
+            "imagine pictures Dict observations (image and dense); "
+            f"the env gives {type(obs).__name__}"
         )
     state = model.initial_state(1)
     is_first = torch.ones(1)

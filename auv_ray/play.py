@@ -1,4 +1,6 @@
-"""Drive the vessel with the keyboard: ``python -m auv_ray.play [--env ID] [--seed S] [--record FILE]``.
+"""Drive the vessel with the keyboard.
+
+``python -m auv_ray.play [--env ID] [--seed S] [--record FILE]``
 
 A pygame window shows the environment's full-scene frame beside a panel with the keys, the action,
 the live reward terms and the episode's return. Keys (as gym-auv's ``play_gym_auv.py``, in this
@@ -10,9 +12,9 @@ env's action space ``a = [thrust, turn]`` in [-1, 1]):
     Esc / Q  quit (the current episode is saved too)
 
 With ``--record FILE.npz`` every episode is written as an ``EpisodeRecording`` (episode ``k > 0``
-goes to ``FILE_k.npz``) that ``python -m auv_ray.reward_tuning`` reloads without a window. Episode
-``k`` is reset with seed ``S + k``. The key source is pluggable (``ScriptedKeys``) so the loop and the
-recording run headless under ``SDL_VIDEODRIVER=dummy``.
+goes to ``FILE_k.npz``) that ``python -m auv_ray.reward_tuning`` reloads without a window.
+Episode ``k`` is reset with seed ``S + k``. The key source is pluggable (``ScriptedKeys``) so the
+loop and the recording run headless under ``SDL_VIDEODRIVER=dummy``.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ class KeySource(Protocol):
 
 
 class ScriptedKeys:
-    """Key states from a script: one string per step (e.g. ``"wa"``), ``"R"`` next episode, ``"Q"`` quit.
+    """Key states from a script: one string per step (``"wa"``), ``"R"`` next episode, ``"Q"`` quit.
 
     After the script ends it asks to quit.
     """
@@ -294,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         for index, recording in enumerate(recordings):
             path = recording.save(recording_path(Path(args.record), index))
             print(
-                f"recorded {recording.n_steps} steps, return {recording.episode_return:.1f} -> {path}"
+                f"recorded {recording.n_steps} steps, "
+                f"return {recording.episode_return:.1f} -> {path}"
             )
     return 0
 

@@ -203,7 +203,8 @@ def markdown_report(
     lines += ["", "| relation | status | left | right |", "|---|---|---|---|"]
     for check in checks:
         lines.append(
-            f"| {check.label} | {check.status} | {_fmt(check.left_value)} | {_fmt(check.right_value)} |"
+            f"| {check.label} | {check.status} | "
+            f"{_fmt(check.left_value)} | {_fmt(check.right_value)} |"
         )
     lines += [
         "",
@@ -215,7 +216,8 @@ def markdown_report(
     for name, values in returns_by_class(results).items():
         if values:
             lines.append(
-                f"| {name} | {len(values)} | {np.mean(values):.1f} | {min(values):.1f} | {max(values):.1f} |"
+                f"| {name} | {len(values)} | {np.mean(values):.1f} | "
+                f"{min(values):.1f} | {max(values):.1f} |"
             )
         else:
             lines.append(f"| {name} | 0 | – | – | – |")
@@ -223,7 +225,8 @@ def markdown_report(
         "",
         "## Trajectories",
         "",
-        "| file | driver | class | steps | recorded return | recomputed return | low-return truncation at |",
+        "| file | driver | class | steps | recorded return | recomputed return "
+        "| low-return truncation at |",
         "|---|---|---|---|---|---|---|",
     ]
     for r in results:
@@ -236,8 +239,9 @@ def markdown_report(
         "",
         "Classification rule (first match wins): success = goal reached without collision; "
         f"still = mean speed < {rule.still_max_mean_speed_mps:g} m/s; backwards = ended ≥ "
-        f"{rule.backwards_min_goal_gain_m:g} m farther from the goal; progress = path progress grew by ≥ "
-        f"{rule.progress_min_gain:g}; circle = heading turned ≥ {rule.circle_min_turns:g} net turns; else other. "
+        f"{rule.backwards_min_goal_gain_m:g} m farther from the goal; "
+        f"progress = path progress grew by ≥ {rule.progress_min_gain:g}; "
+        f"circle = heading turned ≥ {rule.circle_min_turns:g} net turns; else other. "
         "A strict pair A < B holds when max R(A) < min R(B); circle ≈ still compares class means.",
         "",
         "![cumulative rewards](cumulative_rewards.png)",

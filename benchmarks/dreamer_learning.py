@@ -44,8 +44,9 @@ TASKS = {
     "pendulum": {
         "env": "Pendulum-v1",
         "env_config": {},
-        # DMC-proprio style (official configs.yaml): identity rewards (Pendulum's −16..0 would saturate
-        # under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, update every 5 steps.
+        # DMC-proprio style (official configs.yaml): identity rewards (Pendulum's −16..0 would
+        # saturate under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, an update
+        # every 5 steps.
         "training": {
             "reward_transform": "identity",
             "actor_entropy": 1e-4,
@@ -110,7 +111,7 @@ def build_config(task: dict, args) -> DreamerV2Config:
 
 
 def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, float]:
-    """Greedy stateful rollouts, as ``python -m auv_ray.evaluate`` acts: (mean return, success rate)."""
+    """Greedy stateful rollouts as ``python -m auv_ray.evaluate`` acts: (mean return, success)."""
     from auv_ray.evaluation.policy import ModulePolicy
 
     policy = ModulePolicy(module, env.action_space)

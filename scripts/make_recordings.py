@@ -1,4 +1,4 @@
-"""Regenerate the scripted recordings shipped in ``auv_ray/data/recordings`` (one per Table 3.3 class).
+"""Regenerate the scripted recordings in ``auv_ray/data/recordings`` (one per Table 3.3 class).
 
 python scripts/make_recordings.py [OUT_DIR]
 """

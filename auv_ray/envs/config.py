@@ -1,10 +1,11 @@
 """The environment's configuration: one JSON-serialisable nested dict, validated at construction.
 
-``default_config()`` returns the defaults (units in the comments). ``resolve_config(user)`` deep-merges
-a user dict over them and validates every leaf: an unknown key raises :class:`ConfigKeyError`, a value
-of the wrong type or out of range raises :class:`ConfigValueError`; both name the full dotted key and
-what is allowed. The reward section accepts a ``preset`` name plus overrides of any parameter of that
-preset (ranges come from ``auv_ray.envs.reward.REWARD_PARAM_RANGES``).
+``default_config()`` returns the defaults (units in the comments). ``resolve_config(user)``
+deep-merges a user dict over them and validates every leaf: an unknown key raises
+:class:`ConfigKeyError`, a value of the wrong type or out of range raises
+:class:`ConfigValueError`; both name the full dotted key and what is allowed. The reward section
+accepts a ``preset`` name plus overrides of any parameter of that preset (ranges come from
+``auv_ray.envs.reward.REWARD_PARAM_RANGES``).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def default_config() -> dict[str, Any]:
             "vessel_speed_max_mps": 3.0,
             "static_lateral_std_m": 250.0,  # std of a circle's offset from the path [m]
             "vessel_lateral_std_m": 500.0,  # std of a vessel's spawn offset from the path [m]
-            "path_radius_m": 400.0,  # distance of the random path's start and end from the origin [m]
+            "path_radius_m": 400.0,  # random path's start and end distance from the origin [m]
             "start_offset_m": 25.0,  # own start = path start + U(-a, a) per axis [m]
         },
         "max_episode_steps": 2000,  # truncation after this many 1 s steps
@@ -52,7 +53,7 @@ def default_config() -> dict[str, Any]:
         "observation": {
             "image": True,  # 64x64x3 uint8 ego-centric image under key "image"
             "lidar": False,  # [3, n_rays] closeness and obstacle velocities under key "lidar"
-            "vector": False,  # flat Box: dense + sector-pooled rangefinder (PPO); overrides image/lidar
+            "vector": False,  # flat Box: dense + pooled rangefinder (PPO); overrides image/lidar
             "n_sectors": 9,  # sectors of the pooled rangefinder in vector mode
         },
         "rangefinder": {
@@ -70,7 +71,8 @@ def default_config() -> dict[str, Any]:
     }
 
 
-# Per leaf: ("int" | "float" | "bool" | "str", allowed range (low, high) inclusive, or a tuple of choices).
+# Per leaf: ("int" | "float" | "bool" | "str", allowed range (low, high) inclusive, or a tuple
+# of choices).
 _SCHEMA: dict[str, tuple[str, Any]] = {
     "scenario.n_moving_obstacles": ("int", (0, 1000)),
     "scenario.n_static_obstacles": ("int", (0, 1000)),

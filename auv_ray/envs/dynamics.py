@@ -1,7 +1,7 @@
 """Otter USV 3-DoF dynamics (thesis Table 2.1, eqs. 2.1-2.5), thrust allocation and integration.
 
-State ``[x, y, psi, u, v, r]``: NED position [m], heading [rad] (wrapped to [-pi, pi)), body surge and
-sway velocity [m/s] and yaw rate [rad/s].
+State ``[x, y, psi, u, v, r]``: NED position [m], heading [rad] (wrapped to [-pi, pi)), body
+surge and sway velocity [m/s] and yaw rate [rad/s].
 
     M nu_dot = B f - C(nu) nu - D(nu) nu          eta_dot = R(+psi) nu
 
@@ -61,7 +61,7 @@ def wrap_angle(angle_rad: float) -> float:
 
 
 def action_to_command(action: np.ndarray) -> tuple[float, float]:
-    """Map the agent's action in [-1, 1]^2 to the commanded surge force X [N] and yaw moment N [N m].
+    """Map the agent's action in [-1, 1]^2 to commanded surge force X [N] and yaw moment N [N m].
 
     a0 -> X = (a0 + 1)/2 * 100 N, a1 -> N = a1 * 5 N m. Finite values outside [-1, 1] are clipped.
 

@@ -2,14 +2,14 @@
 
 The picture covers ``view_m`` x ``view_m`` (320 m, 5 m per pixel at 64 px) centred on the own
 vessel, with the bow up and starboard to the right, whatever the heading. It shows, in gym-auv's
-exact colours and without anti-aliasing (thesis Table 3.2, as gym-auv draws them): water, the path (1-px
-polyline), the own trail of the last ``trail_s`` seconds (one trail point per 1-s step), static
-obstacles (filled circles), vessel obstacles (filled hull polygons) and the own vessel.
+exact colours and without anti-aliasing (thesis Table 3.2, as gym-auv draws them): water, the
+path (1-px polyline), the own trail of the last ``trail_s`` seconds (one trail point per 1-s step),
+static obstacles (filled circles), vessel obstacles (filled hull polygons) and the own vessel.
 
 Speed: one pygame ``Surface`` is reused for every frame, and only geometry that can fall inside
 the view is transformed (the path polyline, thinned to half a pixel between points once per
-episode, is cut to the segments that touch the view's bounding box first); gym-auv built a new renderer and transformed the whole 10-point-per-metre path every
-step.
+episode, is cut to the segments that touch the view's bounding box first); gym-auv built a new
+renderer and transformed the whole 10-point-per-metre path every step.
 """
 
 from __future__ import annotations
@@ -33,6 +33,9 @@ IMAGE_COLOURS = (
     VESSEL_OBSTACLE_RGB,
     OWN_VESSEL_RGB,
 )
+
+# One thing to draw: ("lines" | "polygon" | "circle", colour, NED points [N, 2] [m], radius [px])
+_Piece = tuple[str, tuple[int, int, int], np.ndarray, float]
 
 
 def thin_polyline(points_P_2: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -118,42 +121,13 @@ class EgoImageRenderer:
     def render(self, scene: Scene) -> np.ndarray:
         """[size, size, 3] uint8 image, row 0 at the top (ahead of the bow)."""
         position = np.asarray(scene.position_m, dtype=float)
-        half_box = self._half_box_m
         # gather every point to draw, transform them in one go, then draw piece by piece
-        pieces: list[tuple[str, tuple, np.ndarray, float]] = []
-
-        # the path array is fixed for an episode (never modified in place): cache its thinning
-        if scene.path_points_m is not self._path_ref:
-            self._path_ref = scene.path_points_m
-            self._path_m = thin_polyline(scene.path_points_m, 0.5 / self.px_per_m)
-            self._path_boxes = segment_boxes(self._path_m) if len(self._path_m) >= 2 else None
-        if self._path_boxes is not None:
-            for run in polyline_runs_in_box(self._path_m, position, half_box, self._path_boxes):
-                pieces.append(("lines", PATH_RGB, run, 0.0))
-
-        if self.trail_s:
-            trail = np.asarray(scene.trail_m, dtype=float).reshape(-1, 2)[-self.trail_s :]
-            if trail.shape[0]:
-                trail = np.concatenate((trail, position[None]))
-                for run in polyline_runs_in_box(trail, position, half_box):
-                    pieces.append(("lines", TRAIL_RGB, run, 0.0))
-
-        radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
-        if radii.size:
-            centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
-            visible = (np.abs(centers - position) <= half_box + radii[:, None]).all(axis=1)
-            for center, radius_m in zip(centers[visible], radii[visible].tolist(), strict=True):
-                radius_px = max(1.0, radius_m * self.px_per_m)
-                pieces.append(("circle", STATIC_OBSTACLE_RGB, center[None], radius_px))
-
-        hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
-        if hulls.shape[0]:
-            lo, hi = hulls.min(axis=1) - position, hulls.max(axis=1) - position
-            visible = ((lo <= half_box) & (hi >= -half_box)).all(axis=1)
-            for hull_K_2 in hulls[visible]:
-                pieces.append(("polygon", VESSEL_OBSTACLE_RGB, hull_K_2, 0.0))
-        pieces.append(("polygon", OWN_VESSEL_RGB, np.asarray(scene.own_hull_m, dtype=float), 0.0))
-
+        pieces = [
+            *self._path_pieces(scene, position),
+            *self._trail_pieces(scene, position),
+            *self._obstacle_pieces(scene, position),
+            ("polygon", OWN_VESSEL_RGB, np.asarray(scene.own_hull_m, dtype=float), 0.0),
+        ]
         all_pixels = self._int_pixels(
             np.concatenate([points for _, _, points, _ in pieces]), position, scene.heading_rad
         )
@@ -170,6 +144,48 @@ class EgoImageRenderer:
             else:
                 pygame.draw.circle(surface, colour, pixels[0], radius_px)
         return surface_to_array(pygame, surface)
+
+    def _path_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
+        """The path's runs inside the view; its thinning is cached per path array."""
+        # the path array is fixed for an episode (never modified in place): cache its thinning
+        if scene.path_points_m is not self._path_ref:
+            self._path_ref = scene.path_points_m
+            self._path_m = thin_polyline(scene.path_points_m, 0.5 / self.px_per_m)
+            self._path_boxes = segment_boxes(self._path_m) if len(self._path_m) >= 2 else None
+        if self._path_boxes is None:
+            return []
+        runs = polyline_runs_in_box(self._path_m, position, self._half_box_m, self._path_boxes)
+        return [("lines", PATH_RGB, run, 0.0) for run in runs]
+
+    def _trail_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
+        """The own trail of the last ``trail_s`` seconds, ending at the vessel."""
+        if not self.trail_s:
+            return []
+        trail = np.asarray(scene.trail_m, dtype=float).reshape(-1, 2)[-self.trail_s :]
+        if not trail.shape[0]:
+            return []
+        trail = np.concatenate((trail, position[None]))
+        runs = polyline_runs_in_box(trail, position, self._half_box_m)
+        return [("lines", TRAIL_RGB, run, 0.0) for run in runs]
+
+    def _obstacle_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
+        """Static circles and vessel hulls whose bounding boxes reach into the view."""
+        half_box = self._half_box_m
+        pieces: list[_Piece] = []
+        radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
+        if radii.size:
+            centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
+            visible = (np.abs(centers - position) <= half_box + radii[:, None]).all(axis=1)
+            for center, radius_m in zip(centers[visible], radii[visible].tolist(), strict=True):
+                radius_px = max(1.0, radius_m * self.px_per_m)
+                pieces.append(("circle", STATIC_OBSTACLE_RGB, center[None], radius_px))
+        hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
+        if hulls.shape[0]:
+            lo, hi = hulls.min(axis=1) - position, hulls.max(axis=1) - position
+            visible = ((lo <= half_box) & (hi >= -half_box)).all(axis=1)
+            for hull_K_2 in hulls[visible]:
+                pieces.append(("polygon", VESSEL_OBSTACLE_RGB, hull_K_2, 0.0))
+        return pieces
 
     def _int_pixels(self, points_N_2, position, heading) -> list:
         """Pixel coordinates floored to the containing pixel, as a list for pygame."""

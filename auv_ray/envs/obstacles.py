@@ -124,7 +124,8 @@ def place_along_path(
         ):
             return position
     raise RuntimeError(
-        f"could not place an obstacle of radius {radius_m} m clear of the vessel in {max_tries} tries"
+        f"could not place an obstacle of radius {radius_m} m clear of the vessel "
+        f"in {max_tries} tries"
     )
 
 

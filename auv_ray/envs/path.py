@@ -1,11 +1,12 @@
 """The path to follow: a PCHIP curve through waypoints, parameterised by arclength.
 
-As in gym-auv, x(t) and y(t) are monotone piecewise-cubic Hermite interpolants (scipy's PCHIP) of the
-waypoints over the cumulative chord length t. The curve is sampled finely, its arclength measured,
-and then resampled at (nearly) uniform arclength steps of ``spacing_m``: ``points_m[i]`` lies at
-arclength ``arclengths_m[i]`` exactly. Positions between samples are interpolated linearly (the
-chord error at 1 m spacing is far below a millimetre for the curvatures that occur) and continue
-along the end tangents beyond either end, as scipy's PCHIP extrapolation does for straight paths.
+As in gym-auv, x(t) and y(t) are monotone piecewise-cubic Hermite interpolants (scipy's PCHIP) of
+the waypoints over the cumulative chord length t. The curve is sampled finely, its arclength
+measured, and then resampled at (nearly) uniform arclength steps of ``spacing_m``: ``points_m[i]``
+lies at arclength ``arclengths_m[i]`` exactly. Positions between samples are interpolated linearly
+(the chord error at 1 m spacing is far below a millimetre for the curvatures that occur) and
+continue along the end tangents beyond either end, as scipy's PCHIP extrapolation does for straight
+paths.
 
 Frames: NED plane, x north and y east [m]; directions from north toward east [rad].
 """
@@ -138,8 +139,9 @@ def random_waypoints_through_origin(
 
     The start lies ``radius_m`` from the origin at a uniform angle, the end opposite it. With
     k in {1, 2} (each with probability 1/2), k intermediate points on each side lie at fractions
-    (k - w)/(k + 1) of the way to the start/end, each moved by one scalar U(-1/2, 1/2) * 2 radius/(k + 1)
-    added to both coordinates (gym-auv's rule: the offset lies along the (1, 1) diagonal).
+    (k - w)/(k + 1) of the way to the start/end, each moved by one scalar
+    U(-1/2, 1/2) * 2 radius/(k + 1) added to both coordinates (gym-auv's rule: the offset lies
+    along the (1, 1) diagonal).
     """
     k = int(rng.integers(2, 6)) // 2
     angle = rng.uniform(-math.pi, math.pi)

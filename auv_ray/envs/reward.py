@@ -149,7 +149,7 @@ def path_reward(params: dict, velocity_ned_mps, lookahead_unit_ned) -> float:
 
 
 def colav_reward(params: dict, ray_angles_body_rad, reading: RangefinderReading) -> float:
-    """r_colav of eq. 3.8 as coded in gym-auv (distance in metres, negative), before lambda_ and scale."""
+    """r_colav of eq. 3.8 as coded in gym-auv (distance [m], negative), before lambda_, scale."""
     weights_R = angular_weights(ray_angles_body_rad, params["gamma_theta"])
     exponent_R = params["gamma_v_y"] * np.maximum(0.0, reading.radial_speed_mps) - params[
         "gamma_x"

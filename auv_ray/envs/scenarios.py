@@ -105,7 +105,7 @@ def _start_on_path(path: Path) -> np.ndarray:
 
 
 def growing_circles(rng: np.random.Generator, params: Mapping[str, Any]) -> Scenario:
-    """TestScenario1: straight diagonal path with 20 circles of growing radius 10 + 10 o^1.5 centred on it."""
+    """TestScenario1: straight diagonal path, 20 circles of growing radius 10 + 10 o^1.5 on it."""
     path = _straight_path(1100.0, 1100.0)
     radii = 10.0 + 10.0 * np.arange(20.0) ** 1.5
     s = 30.0
@@ -118,7 +118,7 @@ def growing_circles(rng: np.random.Generator, params: Mapping[str, Any]) -> Scen
 
 
 def narrowing_corridor(rng: np.random.Generator, params: Mapping[str, Any]) -> Scenario:
-    """TestScenario2: winding path inside a narrowing corridor of radius-5 circles, a pair every 10 m."""
+    """TestScenario2: winding path in a narrowing corridor of radius-5 circles, a pair per 10 m."""
     path = _winding_path()
     s = np.arange(40.0, path.length_m, 10.0)
     half_width = 140.0 - 120.0 / (1.0 + np.exp(-0.005 * s))
@@ -145,7 +145,7 @@ def wall_arc(rng: np.random.Generator, params: Mapping[str, Any]) -> Scenario:
 
 
 def broken_ring(rng: np.random.Generator, params: Mapping[str, Any]) -> Scenario:
-    """TestScenario4: circles of radius 25 on a ring 100 m around the start, every 18 degrees from 0 to 252.
+    """TestScenario4: radius-25 circles on a ring 100 m around the start, every 18 deg, 0 to 252.
 
     gym-auv meant to leave one gap, but its condition drops every angle from 270 degrees on; this
     keeps the 15 circles that gym-auv's evaluations actually used.

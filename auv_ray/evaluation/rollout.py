@@ -44,7 +44,7 @@ class EpisodeJob:
 
 
 def _scene_of(env) -> Any:
-    """The env's latest Scene snapshot (AUVEnv keeps it after every step), or None for other envs."""
+    """The env's latest Scene snapshot (AUVEnv keeps it after every step); None for other envs."""
     return getattr(env.unwrapped, "scene", None)
 
 

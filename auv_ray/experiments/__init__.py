@@ -1,1 +1,1 @@
-"""Experiments: glue between the environments (``auv_ray.envs``) and the algorithms (RLlib, Tune)."""
+"""Experiments: the glue between the envs (``auv_ray.envs``) and the algorithms (RLlib, Tune)."""

@@ -41,7 +41,7 @@ TORCH_THREADS_ENV = "AUV_RAY_TORCH_THREADS"
 
 
 def limit_torch_threads() -> None:
-    """One intra-op thread (or ``$AUV_RAY_TORCH_THREADS``): oversubscription costs 20x on 2 cores."""
+    """One intra-op thread (or ``$AUV_RAY_TORCH_THREADS``): oversubscribing costs 20x on 2 cores."""
     import torch
 
     torch.set_num_threads(int(os.environ.get(TORCH_THREADS_ENV, "1")))

@@ -31,7 +31,7 @@ def create_env(env_id: str, env_config: Mapping[str, Any] | None = None) -> AUVE
 
 
 def registered_env_ids() -> list[str]:
-    """Every env id this package registers, with Gymnasium and (by ``register_rllib_envs``) RLlib."""
+    """Every env id this package registers with Gymnasium and (``register_rllib_envs``) RLlib."""
     return sorted(ENV_IDS)
 
 

@@ -266,6 +266,38 @@ def resolve_sweep(
     """
     raw = load_sweep_file(name, sweep_dir)
     sweep_name = Path(name).stem
+    merged = _merged_budget(raw, sweep_name, budget)
+    where = f"{sweep_name}[{budget}]"
+    env_id = merged["env"]
+    if not isinstance(env_id, str) or not env_id:
+        raise SweepConfigError(f"'{where}.env' must be a Gymnasium id string, got {env_id!r}")
+    policy = _resolve_run_policy(merged, where, num_seeds, max_concurrent_trials)
+    sections = _chosen_algorithms(merged, where, sweep_name, algorithms)
+    if num_env_runners is not None and num_env_runners < 0:
+        raise SweepConfigError(f"--num-env-runners must be >= 0, got {num_env_runners}")
+
+    experiments = []
+    for algo, raw_section in sections:
+        section = _resolve_algorithm(raw_section, f"{where}.algorithms.{algo}")
+        _validate_env_config(env_id, section["env_config"], f"{where}.algorithms.{algo}.env_config")
+        if num_env_runners is not None:
+            section["env_runners"]["num_env_runners"] = num_env_runners
+        experiments.append(
+            ExperimentPlan(
+                sweep=sweep_name, budget=budget, algorithm=algo, env=env_id, **section, **policy
+            )
+        )
+    return SweepPlan(
+        name=sweep_name,
+        budget=budget,
+        description=str(merged.get("description", "")),
+        storage_path=_storage(storage_path, sweep_name),
+        experiments=experiments,
+    )
+
+
+def _merged_budget(raw: dict[str, Any], sweep_name: str, budget: str) -> dict[str, Any]:
+    """The sweep's top level with budget ``budget`` deep-merged over it (keys checked)."""
     _check_keys(raw, _TOP_KEYS, sweep_name)
     for key in _REQUIRED_TOP_KEYS:
         if key not in raw:
@@ -278,22 +310,17 @@ def resolve_sweep(
             f"sweep '{sweep_name}' has no budget '{budget}' (it has: {', '.join(budgets)})"
         )
     budget_section = _check_keys(budgets[budget], _BUDGET_KEYS, f"{sweep_name}.budgets.{budget}")
-    merged = deep_merge({k: v for k, v in raw.items() if k != "budgets"}, budget_section)
-    where = f"{sweep_name}[{budget}]"
+    return deep_merge({k: v for k, v in raw.items() if k != "budgets"}, budget_section)
 
-    env_id = merged["env"]
-    if not isinstance(env_id, str) or not env_id:
-        raise SweepConfigError(f"'{where}.env' must be a Gymnasium id string, got {env_id!r}")
+
+def _resolve_run_policy(
+    merged: dict[str, Any],
+    where: str,
+    num_seeds: int | None,
+    max_concurrent_trials: int | None,
+) -> dict[str, Any]:
+    """The fields every experiment of the sweep shares: seeds, stop, checkpoints, failures..."""
     seeds = num_seeds if num_seeds is not None else merged.get("seeds", 1)
-    seeds = _positive_int(seeds, f"{where}.seeds")
-    stop = _resolve_stop(merged.get("stop"), f"{where}.stop")
-    checkpoint = _resolve_checkpoint(merged.get("checkpoint"), f"{where}.checkpoint")
-    max_failures = merged.get("max_failures", 3)
-    max_failures = _positive_int(max_failures, f"{where}.max_failures", minimum=0)
-    evaluation_episodes = merged.get("evaluation_episodes", 0)
-    evaluation_episodes = _positive_int(
-        evaluation_episodes, f"{where}.evaluation_episodes", minimum=0
-    )
     concurrent = (
         max_concurrent_trials
         if max_concurrent_trials is not None
@@ -301,7 +328,24 @@ def resolve_sweep(
     )
     if concurrent is not None:
         concurrent = _positive_int(concurrent, f"{where}.max_concurrent_trials")
+    return {
+        "seeds": tuple(range(_positive_int(seeds, f"{where}.seeds"))),
+        "stop": _resolve_stop(merged.get("stop"), f"{where}.stop"),
+        "checkpoint": _resolve_checkpoint(merged.get("checkpoint"), f"{where}.checkpoint"),
+        "max_failures": _positive_int(
+            merged.get("max_failures", 3), f"{where}.max_failures", minimum=0
+        ),
+        "max_concurrent_trials": concurrent,
+        "evaluation_episodes": _positive_int(
+            merged.get("evaluation_episodes", 0), f"{where}.evaluation_episodes", minimum=0
+        ),
+    }
 
+
+def _chosen_algorithms(
+    merged: dict[str, Any], where: str, sweep_name: str, algorithms: list[str] | None
+) -> list[tuple[str, Any]]:
+    """The raw sections of the algorithms to run, in the order asked for (default: the file's)."""
     algorithm_sections = _check_keys(merged["algorithms"], ALGORITHMS, f"{where}.algorithms")
     if not algorithm_sections:
         raise SweepConfigError(f"'{where}.algorithms' names no algorithm ({', '.join(ALGORITHMS)})")
@@ -312,46 +356,15 @@ def resolve_sweep(
                 f"sweep '{sweep_name}' does not run '{algo}' "
                 f"(it runs: {', '.join(algorithm_sections)})"
             )
-    if num_env_runners is not None and num_env_runners < 0:
-        raise SweepConfigError(f"--num-env-runners must be >= 0, got {num_env_runners}")
+    return [(algo, algorithm_sections[algo]) for algo in chosen]
 
-    experiments = []
-    for algo in chosen:
-        section = _resolve_algorithm(algorithm_sections[algo], f"{where}.algorithms.{algo}")
-        _validate_env_config(env_id, section["env_config"], f"{where}.algorithms.{algo}.env_config")
-        if num_env_runners is not None:
-            section["env_runners"]["num_env_runners"] = num_env_runners
-        experiments.append(
-            ExperimentPlan(
-                sweep=sweep_name,
-                budget=budget,
-                algorithm=algo,
-                env=env_id,
-                env_config=section["env_config"],
-                env_runners=section["env_runners"],
-                learners=section["learners"],
-                training=section["training"],
-                reporting=section["reporting"],
-                model=section["model"],
-                search_space=section["search_space"],
-                seeds=tuple(range(seeds)),
-                stop=stop,
-                checkpoint=checkpoint,
-                max_failures=max_failures,
-                max_concurrent_trials=concurrent,
-                evaluation_episodes=evaluation_episodes,
-            )
-        )
+
+def _storage(storage_path: str | Path | None, sweep_name: str) -> str:
+    """Where results go: ``results/<sweep>`` by default; local paths made absolute, URIs kept."""
     storage = str(storage_path) if storage_path else str(Path("results") / sweep_name)
     if "://" not in storage:
         storage = str(Path(storage).expanduser().resolve())
-    return SweepPlan(
-        name=sweep_name,
-        budget=budget,
-        description=str(merged.get("description", "")),
-        storage_path=storage,
-        experiments=experiments,
-    )
+    return storage
 
 
 def concurrent_trials(cpus_available: float, cpus_per_trial: float, requested: int | None) -> int:

@@ -41,7 +41,7 @@ class EnvProbe:
         }
 
     def reward_inputs(self) -> tuple[np.ndarray, np.ndarray, Any]:
-        """(velocity NED [m/s], look-ahead unit vector NED, rangefinder reading) of the last step."""
+        """(velocity NED [m/s], look-ahead unit vector NED, rangefinder reading) last step."""
         env = self._env
         return (
             np.array(env.scene.velocity_ned_mps, dtype=np.float64),

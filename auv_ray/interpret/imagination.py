@@ -71,7 +71,7 @@ def per_step_errors(
 
 
 def write_errors_csv(errors: dict[str, np.ndarray], context: int, path: Path) -> Path:
-    """One row per step: ``step, phase (context|imagined)`` and the errors of :data:`ERROR_NAMES`."""
+    """One row per step: ``step, phase (context|imagined)`` and the :data:`ERROR_NAMES` errors."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(ERROR_FIELDS)
@@ -335,11 +335,13 @@ def summary_markdown(summary: dict[str, np.ndarray], context: int, checkpoint: s
             last = context + finite[-1]
             hold = summary[f"{name}_hold_mean"][last]
             lines.append(
-                f"  At the last imagined step (+{last - context + 1}) it is {mean[last] / ctx:.1f}× the context "
+                f"  At the last imagined step (+{last - context + 1}) it is "
+                f"{mean[last] / ctx:.1f}× the context "
                 f"error; holding the last context frame would give {hold:.4g} there."
             )
     lines += [
-        f"- Episodes: {int(summary['episodes'].max())}; context {context} real steps, horizon {n_steps - context} imagined steps.",
+        f"- Episodes: {int(summary['episodes'].max())}; context {context} real steps, "
+        f"horizon {n_steps - context} imagined steps.",
         "",
         "![error over the horizon](error_vs_horizon.png)",
         "",

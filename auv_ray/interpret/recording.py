@@ -5,9 +5,10 @@ window or the environment. Per step it holds the full vessel state, the action, 
 terms as the environment computed them, and exactly the inputs of
 ``auv_ray.envs.reward.los_colav_reward``: the NED velocity, the unit vector to the look-ahead point,
 the rangefinder reading (distances, radial and lateral obstacle speeds, hit indices) and the
-collision / goal flags. On disk the inputs are float32, the rewards float64. Time alignment: row ``t`` of the per-step arrays is the transition
-``state_t --action_t--> state_{t+1}``; ``states``, ``progress``, ``goal_distance_m`` and
-``cross_track_error_m`` have one more row (row 0 is the state after ``reset``).
+collision / goal flags. On disk the inputs are float32, the rewards float64. Time alignment: row
+``t`` of the per-step arrays is the transition ``state_t --action_t--> state_{t+1}``; ``states``,
+``progress``, ``goal_distance_m`` and ``cross_track_error_m`` have one more row (row 0 is the state
+after ``reset``).
 """
 
 from __future__ import annotations
@@ -137,7 +138,8 @@ def load_recording(path: str | Path) -> EpisodeRecording:
     meta = json.loads(str(arrays.pop("meta")))
     if meta.get("format_version") != FORMAT_VERSION:
         raise ValueError(
-            f"{path} has recording format {meta.get('format_version')!r}; this version reads {FORMAT_VERSION}"
+            f"{path} has recording format {meta.get('format_version')!r}; "
+            f"this version reads {FORMAT_VERSION}"
         )
     arrays["collision"] = arrays["collision"].astype(bool)
     arrays["reached_goal"] = arrays["reached_goal"].astype(bool)

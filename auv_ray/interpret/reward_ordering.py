@@ -2,13 +2,14 @@
 
     R(backwards) < R(circle) ≈ R(still) < 0 < R(progress) < R(success)        (3.16)
 
-The chain is read as ordered groups ``[backwards] < [circle ≈ still] < [0] < [progress] < [success]``
-and every pair implied by it is checked, so a violation is named directly (``still < 0``) and not
-only through a broken neighbour. A strict relation ``A < B`` between two classes holds when every
-trajectory of A has a lower return than every trajectory of B (``max R(A) < min R(B)``): a reward
-that ranks one circling run above one progressing run is exploitable. ``circle ≈ still`` holds when
-the class means differ by at most ``approx_rel_tol`` of the larger magnitude. Pairs involving a
-class without trajectories are reported as not checked.
+The chain is read as ordered groups
+``[backwards] < [circle ≈ still] < [0] < [progress] < [success]`` and every pair implied by it is
+checked, so a violation is named directly (``still < 0``) and not only through a broken neighbour. A
+strict relation ``A < B`` between two classes holds when every trajectory of A has a lower return
+than every trajectory of B (``max R(A) < min R(B)``): a reward that ranks one circling run above one
+progressing run is exploitable. ``circle ≈ still`` holds when the class means differ by at most
+``approx_rel_tol`` of the larger magnitude. Pairs involving a class without trajectories are
+reported as not checked.
 """
 
 from __future__ import annotations

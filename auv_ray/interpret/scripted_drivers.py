@@ -1,4 +1,4 @@
-"""Scripted drivers that produce one trajectory of each class of thesis Table 3.3, and the recordings.
+"""Scripted drivers that make one trajectory of each class of thesis Table 3.3, and the recordings.
 
 Each driver maps the env's last reward inputs (velocity, look-ahead direction, rangefinder
 reading) and state to an action, like a human would with the keys of ``auv_ray.play``:
@@ -29,7 +29,8 @@ from auv_ray.interpret.recording import EpisodeRecorder, EpisodeRecording
 COURSE_GAIN = 3.0  # turn command per rad of course error
 MIN_COURSE_SPEED_MPS = 0.2  # below this the course is taken from the heading
 
-# (state [6], velocity NED [m/s] [2], look-ahead unit vector NED [2], rangefinder reading, step) -> action [2]
+# (state [6], velocity NED [m/s] [2], look-ahead unit vector NED [2], rangefinder reading, step)
+# -> action [2]
 Driver = Callable[[np.ndarray, np.ndarray, np.ndarray, object, int], np.ndarray]
 
 

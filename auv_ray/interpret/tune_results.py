@@ -103,7 +103,7 @@ def load_trial(trial_dir: Path) -> TrialCurves | None:
 
 
 def load_sweep(results_dir: str | Path) -> list[TrialCurves]:
-    """Every trial with at least one reported iteration under ``results_dir`` (searched recursively)."""
+    """Every trial with at least one reported iteration under ``results_dir`` (searched deeply)."""
     root = Path(results_dir)
     if not root.is_dir():
         raise FileNotFoundError(f"results folder does not exist: {root}")

@@ -209,7 +209,7 @@ def _glob_to_regex(pattern: str) -> re.Pattern:
 
 
 def is_dockerignored(path: str) -> bool:
-    """Docker's rule: the last matching pattern wins; a pattern matching a folder covers its files."""
+    """Docker's rule: last matching pattern wins; a pattern matching a folder covers its files."""
     parts = Path(path).parts
     candidates = ["/".join(parts[: n + 1]) for n in range(len(parts))]
     ignored = False

@@ -8,7 +8,7 @@ from auv_ray.envs.scene import Scene
 
 
 def pentagon(width_m: float, position_m, heading_rad: float) -> np.ndarray:
-    """[5, 2] gym-auv vessel hull (length 2w, beam w, bow along the heading) about ``position_m``."""
+    """[5, 2] gym-auv vessel hull (length 2w, beam w, bow along heading) about ``position_m``."""
     w = width_m
     base = np.array(
         [(-w / 2, -w / 2), (-w / 2, w / 2), (w / 2, w / 2), (3 * w / 2, 0.0), (w / 2, -w / 2)]

@@ -1,4 +1,4 @@
-"""The Gymnasium contract of every registered id: check_env, determinism, pickling, spawn, episode end."""
+"""The Gymnasium contract of every registered id: check_env, determinism, pickling, spawn, ends."""
 
 import multiprocessing
 import pickle
@@ -284,7 +284,7 @@ def test_rgb_array_render_returns_a_frame():
 
 @pytest.mark.parametrize("seed", [0, 3])
 def test_heading_error_controller_on_the_dense_observation_reaches_the_goal(seed):
-    """With R(+psi) kinematics the observed heading error steers the vessel (it did not in gym-auv)."""
+    """With R(+psi) kinematics the observed heading error steers the vessel (not so in gym-auv)."""
     env = AUVEnv("path_following", config={"observation": {"image": False}})
     obs, _ = env.reset(seed=seed)
     n_steps, terminated, truncated = 0, False, False

@@ -1,4 +1,4 @@
-"""The rangefinder against brute-force oracles: exact circles, shapely polygons, velocities, overlap."""
+"""The rangefinder against brute-force oracles: exact circles, shapely polygons, speeds, overlap."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The sweep comparison on a Tune-layout folder written here (fast); a real sweep is in the slow tests."""
+"""The sweep comparison on a Tune-layout folder written here (fast); real sweeps: slow tests."""
 
 import csv
 import json

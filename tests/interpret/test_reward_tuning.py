@@ -1,4 +1,4 @@
-"""Reward tuning on the shipped recordings and on fresh ones: recomputation, classes, report files."""
+"""Reward tuning on the shipped recordings and fresh ones: recomputation, classes, report files."""
 
 import json
 
@@ -29,7 +29,8 @@ def test_shipped_recordings_are_small_and_replay_to_their_recorded_rewards():
             recording.rewards,
             rtol=1e-5,
             atol=1e-5,
-            err_msg=f"{path.name}: the reward changed since it was recorded; rerun scripts/make_recordings.py",
+            err_msg=f"{path.name}: the reward changed since it was recorded; "
+            "rerun scripts/make_recordings.py",
         )
 
 

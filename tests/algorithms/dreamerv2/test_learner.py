@@ -1,4 +1,4 @@
-"""DreamerV2TorchLearner without Ray: isolated optimisers, finite checks, weight decay, slow critic."""
+"""DreamerV2TorchLearner without Ray: own optimisers, finite checks, weight decay, slow critic."""
 
 import gymnasium as gym
 import numpy as np
