@@ -1,4 +1,4 @@
-"""Which settings let DreamerV2 learn auv_ray/PathFollowing-v0: arms side by side, same seeds and budget.
+"""Which settings let DreamerV2 learn auv_ray/PathFollowing-v0: arms side by side, one budget.
 
 Every arm trains DreamerV2 (``small`` model, dense observation, one process and one CPU per arm)
 for the same number of env steps (prefill included) and the same training seeds, and is evaluated
@@ -17,7 +17,7 @@ Usage::
     python benchmarks/dreamer_ablation.py --out results/ablation --arms current probe  # some
     python benchmarks/dreamer_ablation.py --out results/ablation --resume              # skip done
     python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
-        --results-dir benchmarks/results/dreamer_ablation                               # table + PNG
+        --results-dir benchmarks/results/dreamer_ablation                              # table + PNG
 
 An arm-seed is done when ``<out>/<arm>/seed<k>/final.json`` exists; ``--resume`` skips those.
 """
