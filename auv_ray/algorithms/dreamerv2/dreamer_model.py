@@ -53,6 +53,7 @@ from torch import nn
 
 from auv_ray.algorithms.dreamerv2 import losses as L
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
+from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, resolve_model_size
 from auv_ray.algorithms.dreamerv2.networks.heads import Actor, ScalarHead
 from auv_ray.algorithms.dreamerv2.world_model import WorldModel, frozen
@@ -61,28 +62,6 @@ SINGLE_OBS_KEY = "obs"
 
 #: Keys accepted in ``model_config`` besides the :class:`ModelSize` fields.
 MODEL_CONFIG_KEYS = ("model_size", "seed", "expl_noise", *MODEL_SIZE_FIELDS)
-
-#: Loss hyperparameters of :meth:`DreamerV2Model.compute_losses` (official DreamerV2 defaults).
-DEFAULT_HYPER: dict = {
-    "gamma": 0.99,  # discount γ (official 0.99; paper Table D.1 and thesis Table 3.7: 0.995)
-    "lambda_": 0.95,  # λ of the λ-return (paper eq. 4)
-    "horizon": 15,  # imagination horizon H
-    "kl_balance": 0.8,  # α of KL balancing (paper eq. 2)
-    "kl_free_nats": 1.0,  # free nats (DMC and thesis 1.0; Atari 0.0)
-    "kl_free_avg": True,  # clamp after averaging over batch and time
-    "kl_scale": 1.0,  # β (DMC 1.0, Atari 0.1)
-    "loss_scales": {},  # "reward", "continue" and per-observation-key scales, default 1.0
-    "actor_grad": "auto",  # dynamics | reinforce | both | auto (reinforce if discrete)
-    "actor_grad_mix": 0.1,  # weight of the dynamics objective in "both" (ρ = 1 − mix)
-    "actor_entropy": 2e-3,  # η (official default 2e-3; DMC 1e-4; Atari 1e-3)
-    "reward_transform": "tanh",  # squashing of reward-head targets (thesis eq. 3.14)
-    "pred_continue": True,  # learn the continue head; otherwise disc = γ
-    # DreamerV3 technique, off in DreamerV2: divide the actor's returns by max(limit, S), S an
-    # EMA (decay) of the 5th–95th percentile range of the λ-returns (DreamerV3 eq. 7).
-    "return_normalization": False,
-    "return_norm_decay": 0.99,
-    "return_norm_limit": 1.0,
-}
 
 
 def _space_shapes(observation_space: gym.Space) -> tuple[dict[str, tuple[int, ...]], bool]:
@@ -105,29 +84,12 @@ def _space_shapes(observation_space: gym.Space) -> tuple[dict[str, tuple[int, ..
     )
 
 
-def resolve_hyper(hyper: dict, obs_keys) -> dict:
-    """``DEFAULT_HYPER`` updated with ``hyper``; unknown keys and bad values raise ValueError."""
-    unknown = set(hyper) - set(DEFAULT_HYPER)
-    if unknown:
-        raise ValueError(
-            f"unknown loss hyperparameters {sorted(unknown)}; allowed: {sorted(DEFAULT_HYPER)}"
-        )
-    out = {**DEFAULT_HYPER, **hyper}
-    allowed_scales = {"reward", "continue", *obs_keys}
-    bad_scales = set(out["loss_scales"]) - allowed_scales
-    if bad_scales:
-        raise ValueError(
-            f"unknown loss_scales {sorted(bad_scales)}; allowed: {sorted(allowed_scales)}"
-        )
-    if not 0.0 <= out["gamma"] <= 1.0:
-        raise ValueError(f"gamma must lie in [0, 1], got {out['gamma']}")
-    if not (isinstance(out["horizon"], int) and out["horizon"] >= 2):
-        raise ValueError(f"horizon must be an integer >= 2, got {out['horizon']!r}")
-    if out["actor_grad"] not in ("auto", "dynamics", "reinforce", "both"):
-        raise ValueError(
-            f"actor_grad must be 'auto', 'dynamics', 'reinforce' or 'both', got {out['actor_grad']!r}"
-        )
-    return out
+def check_loss_scales(loss_config: DreamerV2LossConfig, obs_keys) -> None:
+    """``loss_scales`` may name only "reward", "continue" and this model's observation keys."""
+    allowed = {"reward", "continue", *obs_keys}
+    bad = set(loss_config.loss_scales) - allowed
+    if bad:
+        raise ValueError(f"unknown loss_scales {sorted(bad)}; allowed: {sorted(allowed)}")
 
 
 class DreamerV2Model(nn.Module):
@@ -318,14 +280,16 @@ class DreamerV2Model(nn.Module):
     # ---------------------------------------------------------------- training
 
     def compute_losses(
-        self, batch: dict, hyper: dict
+        self, batch: dict, loss_config: DreamerV2LossConfig | dict
     ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
         """World-model, actor and critic losses for a ``[B, L]`` batch (see the module docstring).
 
+        ``loss_config`` is a :class:`DreamerV2LossConfig` (or a dict of its fields to override).
         Returns ``(losses, metrics)``: losses ``{"world_model", "actor", "critic"}`` scalars,
         metrics detached scalars.
         """
-        hyper = resolve_hyper(hyper, self.obs_shapes)
+        cfg = DreamerV2LossConfig.from_mapping(loss_config)
+        check_loss_scales(cfg, self.obs_shapes)
         obs = self._obs_dict(batch["obs"])
         rewards_B_L = batch["rewards"].float()
         if rewards_B_L.dim() != 2:
@@ -340,8 +304,7 @@ class DreamerV2Model(nn.Module):
                 )
         prev_actions_B_L = self._action_vector(batch["prev_actions"])
         generator = self.generator(rewards_B_L.device)
-        gamma = float(hyper["gamma"])
-        scales = hyper["loss_scales"]
+        scales = cfg.loss_scales
 
         # World model (paper eq. 2 / official WorldModel.loss).
         wm = self.world_model
@@ -351,21 +314,21 @@ class DreamerV2Model(nn.Module):
         kl_loss, kl_value = L.kl_balanced_loss(
             post["post_logits"],
             post["prior_logits"],
-            hyper["kl_balance"],
-            hyper["kl_free_nats"],
-            hyper["kl_free_avg"],
+            cfg.kl_balance,
+            cfg.kl_free_nats,
+            cfg.kl_free_avg,
         )
         recon = L.reconstruction_losses(wm.decoder(features_B_L.flatten(0, 1)), inputs)
-        reward_targets_B_L = L.transform_rewards(rewards_B_L, hyper["reward_transform"])
+        reward_targets_B_L = L.transform_rewards(rewards_B_L, cfg.reward_transform)
         reward_loss = L.reward_loss(wm.reward_head(features_B_L), reward_targets_B_L)
-        wm_loss = hyper["kl_scale"] * kl_loss + scales.get("reward", 1.0) * reward_loss
+        wm_loss = cfg.kl_scale * kl_loss + scales.get("reward", 1.0) * reward_loss
         for key, value in recon.items():
             wm_loss = wm_loss + scales.get(key, 1.0) * value
         metrics: dict[str, torch.Tensor] = {}
-        if hyper["pred_continue"]:
+        if cfg.pred_continue:
             continue_logits_B_L = wm.continue_head(features_B_L)
             cont_loss = L.continue_loss(
-                continue_logits_B_L, L.continue_targets(is_terminated_B_L, gamma)
+                continue_logits_B_L, L.continue_targets(is_terminated_B_L, cfg.gamma)
             )
             wm_loss = wm_loss + scales.get("continue", 1.0) * cont_loss
             metrics["wm/continue_loss"] = cont_loss
@@ -390,7 +353,7 @@ class DreamerV2Model(nn.Module):
             "z": post["z_flat"].detach().flatten(0, 1),
         }
         actor_loss, critic_loss, behaviour_metrics = self._behaviour_losses(
-            start, is_terminated_B_L.flatten(), hyper, generator
+            start, is_terminated_B_L.flatten(), cfg, generator
         )
         metrics.update(behaviour_metrics)
         losses = {"world_model": wm_loss, "actor": actor_loss, "critic": critic_loss}
@@ -405,14 +368,13 @@ class DreamerV2Model(nn.Module):
         self,
         start: dict[str, torch.Tensor],
         start_is_terminated_N: torch.Tensor,
-        hyper: dict,
+        cfg: DreamerV2LossConfig,
         generator: torch.Generator,
     ) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
         """Actor and critic losses from an H-step imagination out of the (detached) start states
         ``[N, ...]``; ``start_is_terminated_N`` sets disc_0 (official ``ActorCritic.train``)."""
-        gamma = float(hyper["gamma"])
-        horizon = int(hyper["horizon"])
-        actor_grad = self._resolve_actor_grad(hyper["actor_grad"])
+        gamma = cfg.gamma
+        actor_grad = self._resolve_actor_grad(cfg.actor_grad)
 
         # Only the dynamics objective backpropagates through imagined actions; for pure
         # REINFORCE the rollout is built without a graph (the world model is frozen anyway).
@@ -425,11 +387,11 @@ class DreamerV2Model(nn.Module):
 
         wm = self.world_model
         with frozen(wm):
-            traj = wm.imagine(start, policy, horizon, generator)
+            traj = wm.imagine(start, policy, cfg.horizon, generator)
             features_N_H1 = traj["features"]
             rewards_N_H1 = wm.reward_head(features_N_H1)
             # disc_0 is the real γ·(1 − terminated) of the start row, so the head starts at s_1.
-            if hyper["pred_continue"]:
+            if cfg.pred_continue:
                 disc_N_H = torch.sigmoid(wm.continue_head(features_N_H1[:, 1:]))
             else:
                 disc_N_H = torch.full_like(rewards_N_H1[:, 1:], gamma)
@@ -442,7 +404,7 @@ class DreamerV2Model(nn.Module):
             slow_values_N_H1[:, :-1],
             disc_N_H1[:, :-1],
             slow_values_N_H1[:, -1],
-            hyper["lambda_"],
+            cfg.lambda_,
         )
 
         values_N_H = self.critic(features_N_H1[:, :-1].detach())
@@ -455,8 +417,8 @@ class DreamerV2Model(nn.Module):
         actor_returns_N_Hm1 = returns_N_H[:, 1:]
         baseline_N_Hm1 = slow_values_N_H1[:, :-2].detach()
         metrics: dict[str, torch.Tensor] = {}
-        if hyper["return_normalization"]:
-            scale = self._update_return_scale(returns_N_H, hyper)
+        if cfg.return_normalization:
+            scale = self._update_return_scale(returns_N_H, cfg)
             actor_returns_N_Hm1, baseline_N_Hm1 = L.normalised_returns(
                 actor_returns_N_Hm1, baseline_N_Hm1, scale
             )
@@ -467,11 +429,9 @@ class DreamerV2Model(nn.Module):
             baseline_N_Hm1,
             log_probs,
             actor_grad,
-            float(hyper["actor_grad_mix"]),
+            cfg.actor_grad_mix,
         )
-        actor_loss = L.actor_loss(
-            objective, entropy, weights_N_H1[:, :-2], float(hyper["actor_entropy"])
-        )
+        actor_loss = L.actor_loss(objective, entropy, weights_N_H1[:, :-2], cfg.actor_entropy)
         metrics.update(self._entropy_per_dim_metrics(dist))
         metrics |= {
             "actor/loss": actor_loss,
@@ -486,12 +446,12 @@ class DreamerV2Model(nn.Module):
         return actor_loss, critic_loss, metrics
 
     @torch.no_grad()
-    def _update_return_scale(self, returns: torch.Tensor, hyper: dict) -> torch.Tensor:
+    def _update_return_scale(self, returns: torch.Tensor, cfg: DreamerV2LossConfig) -> torch.Tensor:
         """Moves the percentile-range EMA towards this batch's range; returns max(limit, EMA)."""
-        decay = float(hyper["return_norm_decay"])
+        decay = cfg.return_norm_decay
         batch_range = L.return_percentile_range(returns)
         self.return_range_ema.mul_(decay).add_((1.0 - decay) * batch_range)
-        return self.return_range_ema.clamp_min(float(hyper["return_norm_limit"]))
+        return self.return_range_ema.clamp_min(cfg.return_norm_limit)
 
     def _entropy_per_dim_metrics(self, dist) -> dict[str, torch.Tensor]:
         """``actor/entropy_dim<i>`` for Box actions (−1.58 per dimension means saturated)."""
@@ -558,4 +518,4 @@ def model_summary(model: DreamerV2Model) -> str:
     return f"DreamerV2Model({dataclasses.asdict(model.size)}) parameters: {fields}"
 
 
-__all__ = ["DEFAULT_HYPER", "MODEL_CONFIG_KEYS", "DreamerV2Model", "model_summary", "resolve_hyper"]
+__all__ = ["MODEL_CONFIG_KEYS", "DreamerV2Model", "check_loss_scales", "model_summary"]

@@ -37,6 +37,14 @@ from ray.rllib.utils.metrics import (
 )
 
 from auv_ray.algorithms.dreamerv2.connectors import AddIsFirstToBatch
+from auv_ray.algorithms.dreamerv2.loss_config import (
+    FIELD_NAMES as LOSS_FIELD_NAMES,
+)
+from auv_ray.algorithms.dreamerv2.loss_config import (
+    DreamerV2LossConfig,
+    config_name,
+    loss_config_errors,
+)
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, PRESETS
 from auv_ray.algorithms.dreamerv2.replay import DreamerReplayBuffer
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces
@@ -44,8 +52,6 @@ from auv_ray.algorithms.dreamerv2.spaces import check_spaces
 logger = logging.getLogger(__name__)
 
 MODEL_SIZES = tuple(PRESETS)
-ACTOR_GRADS = ("auto", "dynamics", "reinforce", "both")
-REWARD_TRANSFORMS = ("tanh", "identity")
 _COUNTER_KEYS = (
     "prefill_env_steps",
     "regular_env_steps",
@@ -54,6 +60,47 @@ _COUNTER_KEYS = (
     "pretrain_updates",
 )
 _ALGO_STATE_KEY = "dreamerv2"
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _is_int_at_least(value, minimum: int) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
+
+
+def _int_at_least(minimum: int):
+    return lambda v: None if _is_int_at_least(v, minimum) else f"must be an int >= {minimum}"
+
+
+def _number_in(low: float, high: float, high_closed: bool):
+    def check(value):
+        inside = (
+            _is_number(value) and low <= value and (value <= high if high_closed else value < high)
+        )
+        return None if inside else f"must lie in [{low:g}, {high:g}{']' if high_closed else ')'}"
+
+    return check
+
+
+def _positive(value):
+    return None if _is_number(value) and value > 0 else "must be > 0"
+
+
+#: Settings outside the loss config, each with its check (a message or None).
+_SETTING_CHECKS = (
+    ("expl_noise", _number_in(0.0, 1.0, True)),
+    ("batch_size_B", _int_at_least(1)),
+    ("batch_length_L", _int_at_least(2)),
+    ("adam_eps", _positive),
+    ("grad_clip_norm", _positive),
+    ("weight_decay", _number_in(0.0, 1.0, False)),
+    ("slow_critic_update", _int_at_least(1)),
+    ("max_consecutive_nonfinite", _int_at_least(0)),
+    ("train_steps", _int_at_least(1)),
+    ("pretrain_updates", _int_at_least(0)),
+)
 
 
 class DreamerV2Config(AlgorithmConfig):
@@ -91,7 +138,7 @@ class DreamerV2Config(AlgorithmConfig):
         self.kl_free_avg = True
         # Per-head world-model loss scales (per obs key too, e.g. {"image": 1.0}); Atari uses
         # continue 5.0.
-        self.loss_scales: dict = {"reward": 1.0, "continue": 1.0}
+        self.loss_scales: dict = {}  # missing terms weigh 1.0
         self.pred_continue = (
             True  # discount head (official `pred_discount`); False uses γ everywhere
         )
@@ -196,27 +243,13 @@ class DreamerV2Config(AlgorithmConfig):
                 setattr(self, key, value)
         return self
 
-    def loss_hyperparameters(self) -> dict:
-        """The ``hyper`` dict of ``DreamerV2Model.compute_losses`` ("auto" actor_grad is
-        resolved by the RLModule, which knows the action space)."""
-        return {
-            "gamma": float(self.gamma),
-            "lambda_": float(self.lambda_),
-            "horizon": int(self.horizon_H),
-            "kl_balance": float(self.kl_balance),
-            "kl_free_nats": float(self.kl_free_nats),
-            "kl_free_avg": bool(self.kl_free_avg),
-            "kl_scale": float(self.kl_scale),
-            "loss_scales": dict(self.loss_scales),
-            "actor_grad": self.actor_grad,
-            "actor_grad_mix": float(self.actor_grad_mix),
-            "actor_entropy": float(self.actor_entropy),
-            "reward_transform": self.reward_transform,
-            "pred_continue": bool(self.pred_continue),
-            "return_normalization": bool(self.return_normalization),
-            "return_norm_decay": float(self.return_norm_decay),
-            "return_norm_limit": float(self.return_norm_limit),
-        }
+    def _loss_values(self) -> dict:
+        """The loss fields as set on this config ("auto" actor_grad stays unresolved)."""
+        return {name: getattr(self, config_name(name)) for name in LOSS_FIELD_NAMES}
+
+    def loss_config(self) -> DreamerV2LossConfig:
+        """The typed loss hyperparameters (raises ``ValueError`` naming a bad setting)."""
+        return DreamerV2LossConfig(**self._loss_values())
 
     def validate(self) -> None:
         super().validate()
@@ -226,115 +259,97 @@ class DreamerV2Config(AlgorithmConfig):
 
     def _dreamer_errors(self) -> list[str]:
         """Every incoherent DreamerV2 setting, each named with what is allowed."""
-        e = []
-        if self.is_multi_agent:
-            e.append("multi-agent setups are not supported (single-agent only)")
-        if self.model_size not in MODEL_SIZES:
-            e.append(
-                f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}"
-            )
-        if not isinstance(self.model_overrides, dict):
-            e.append("model_overrides must be a dict of preset fields")
-        else:
-            unknown = sorted(set(self.model_overrides) - set(MODEL_SIZE_FIELDS))
-            if unknown:
-                e.append(
-                    f"model_overrides keys {unknown} are unknown; allowed: "
-                    f"{', '.join(MODEL_SIZE_FIELDS)}"
-                )
-        if not 0.0 <= self.expl_noise <= 1.0:
-            e.append(f"expl_noise={self.expl_noise} must lie in [0, 1]")
-        if not (isinstance(self.batch_size_B, int) and self.batch_size_B >= 1):
-            e.append(f"batch_size_B={self.batch_size_B!r} must be an int >= 1")
-        if not (isinstance(self.batch_length_L, int) and self.batch_length_L >= 2):
-            e.append(f"batch_length_L={self.batch_length_L!r} must be an int >= 2 (sequences)")
-        if not (isinstance(self.horizon_H, int) and self.horizon_H >= 2):
-            e.append(
-                f"horizon_H={self.horizon_H!r} must be an int >= 2 (the actor learns on t < H-1)"
-            )
-        if not 0.0 <= self.kl_balance <= 1.0:
-            e.append(f"kl_balance={self.kl_balance} must lie in [0, 1]")
-        if self.kl_free_nats < 0 or self.kl_scale < 0:
-            e.append("kl_free_nats and kl_scale must be >= 0")
-        if not 0.0 < self.gamma <= 1.0:
-            e.append(f"gamma={self.gamma} must lie in (0, 1]")
-        if not 0.0 <= self.lambda_ <= 1.0:
-            e.append(f"lambda_={self.lambda_} must lie in [0, 1]")
-        if self.actor_grad not in ACTOR_GRADS:
-            e.append(
-                f"actor_grad={self.actor_grad!r} is unknown; allowed: {', '.join(ACTOR_GRADS)}"
-            )
-        if not 0.0 <= self.actor_grad_mix <= 1.0:
-            e.append(f"actor_grad_mix={self.actor_grad_mix} must lie in [0, 1]")
-        if self.reward_transform not in REWARD_TRANSFORMS:
-            e.append(
-                f"reward_transform={self.reward_transform!r} is unknown; allowed: "
-                f"{', '.join(REWARD_TRANSFORMS)}"
-            )
-        for name in ("world_model_lr", "actor_lr", "critic_lr", "adam_eps", "grad_clip_norm"):
+        errors = loss_config_errors(self._loss_values())
+        for name, check in _SETTING_CHECKS:
             value = getattr(self, name)
-            is_schedule = name.endswith("_lr") and isinstance(
-                value, list | tuple
-            )  # RLlib lr schedule
-            if not is_schedule and not (isinstance(value, int | float) and value > 0):
-                e.append(f"{name}={value!r} must be > 0")
-        if not 0.0 <= self.weight_decay < 1.0:
-            e.append(f"weight_decay={self.weight_decay} must lie in [0, 1)")
-        if not (isinstance(self.slow_critic_update, int) and self.slow_critic_update >= 1):
-            e.append(f"slow_critic_update={self.slow_critic_update!r} must be an int >= 1")
-        if not (
-            isinstance(self.max_consecutive_nonfinite, int) and self.max_consecutive_nonfinite >= 0
+            problem = check(value)
+            if problem:
+                errors.append(f"{name}={value!r} {problem}")
+        for check in (
+            self._model_errors,
+            self._schedule_errors,
+            self._batch_errors,
+            self._rllib_errors,
         ):
-            e.append("max_consecutive_nonfinite must be an int >= 0")
+            errors.extend(check())
+        return errors
+
+    def _model_errors(self) -> list[str]:
+        if self.model_size not in MODEL_SIZES:
+            return [f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}"]
+        if not isinstance(self.model_overrides, dict):
+            return ["model_overrides must be a dict of preset fields"]
+        unknown = sorted(set(self.model_overrides) - set(MODEL_SIZE_FIELDS))
+        if unknown:
+            return [
+                f"model_overrides keys {unknown} are unknown; allowed: "
+                f"{', '.join(MODEL_SIZE_FIELDS)}"
+            ]
+        return []
+
+    def _schedule_errors(self) -> list[str]:
+        errors = []
         if self.training_ratio is not None and self.train_every is not None:
-            e.append(
+            errors.append(
                 f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
                 "both set; set one of them (the other None)"
             )
         if self.training_ratio is not None and not self.training_ratio > 0:
-            e.append(f"training_ratio={self.training_ratio} must be > 0")
-        if self.train_every is not None and not (
-            isinstance(self.train_every, int) and self.train_every >= 1
+            errors.append(f"training_ratio={self.training_ratio} must be > 0")
+        if self.train_every is not None and not _is_int_at_least(self.train_every, 1):
+            errors.append(f"train_every={self.train_every!r} must be an int >= 1")
+        for name in ("world_model_lr", "actor_lr", "critic_lr"):
+            value = getattr(self, name)
+            is_schedule = isinstance(value, list | tuple)  # an RLlib lr schedule
+            if not is_schedule and not (_is_number(value) and value > 0):
+                errors.append(f"{name}={value!r} must be > 0 (or an RLlib lr schedule)")
+        return errors
+
+    def _batch_errors(self) -> list[str]:
+        if not (
+            _is_int_at_least(self.batch_size_B, 1) and _is_int_at_least(self.batch_length_L, 2)
         ):
-            e.append(f"train_every={self.train_every!r} must be an int >= 1")
-        if not (isinstance(self.pretrain_updates, int) and self.pretrain_updates >= 0):
-            e.append(f"pretrain_updates={self.pretrain_updates!r} must be an int >= 0")
-        if not 0.0 <= self.return_norm_decay < 1.0:
-            e.append(f"return_norm_decay={self.return_norm_decay} must lie in [0, 1)")
-        if not self.return_norm_limit > 0.0:
-            e.append(f"return_norm_limit={self.return_norm_limit} must be > 0")
-        if not (isinstance(self.train_steps, int) and self.train_steps >= 1):
-            e.append(f"train_steps={self.train_steps!r} must be an int >= 1")
-        if isinstance(self.batch_size_B, int) and isinstance(self.batch_length_L, int):
-            rows = self.batch_size_B * self.batch_length_L
-            if self.prefill_steps < rows:
-                e.append(
-                    f"prefill_steps={self.prefill_steps} must be >= batch_size_B·batch_length_L "
-                    f"= {rows} so that the first batch can be sampled"
-                )
-            if self.replay_capacity < rows:
-                e.append(
-                    f"replay_capacity={self.replay_capacity} must be >= batch_size_B·batch_length_L = {rows}"
-                )
-            if self.num_learners > 1 and self.batch_size_B % self.num_learners:
-                e.append(
-                    f"batch_size_B={self.batch_size_B} must be divisible by "
-                    f"num_learners={self.num_learners}"
-                )
+            return []  # reported by _SETTING_CHECKS
+        rows = self.batch_size_B * self.batch_length_L
+        errors = []
+        if self.prefill_steps < rows:
+            errors.append(
+                f"prefill_steps={self.prefill_steps} must be >= batch_size_B·batch_length_L "
+                f"= {rows} so that the first batch can be sampled"
+            )
+        if self.replay_capacity < rows:
+            errors.append(
+                f"replay_capacity={self.replay_capacity} must be >= "
+                f"batch_size_B·batch_length_L = {rows}"
+            )
+        if self.num_learners > 1 and self.batch_size_B % self.num_learners:
+            errors.append(
+                f"batch_size_B={self.batch_size_B} must be divisible by "
+                f"num_learners={self.num_learners}"
+            )
+        return errors
+
+    def _rllib_errors(self) -> list[str]:
+        """RLlib settings that DreamerV2 fixes, and the declared spaces."""
+        errors = []
+        if self.is_multi_agent:
+            errors.append("multi-agent setups are not supported (single-agent only)")
         if self.train_batch_size is not None:
-            e.append("train_batch_size must stay None; use batch_size_B and batch_length_L")
+            errors.append("train_batch_size must stay None; use batch_size_B and batch_length_L")
         if getattr(self, "replay_buffer_config", None):
-            e.append(
+            errors.append(
                 "replay_buffer_config must stay empty; DreamerV2 owns its replay "
                 "(replay_capacity, store_replay_in_checkpoint)"
             )
         if self.rollout_fragment_length == "auto" or int(self.rollout_fragment_length) < 1:
-            e.append("rollout_fragment_length must be an int >= 1 (env steps per env per sample)")
+            errors.append(
+                "rollout_fragment_length must be an int >= 1 (env steps per env per sample)"
+            )
         if not self.normalize_actions:
-            e.append("normalize_actions must stay True: the actor emits actions in [-1, 1]")
+            errors.append("normalize_actions must stay True: the actor emits actions in [-1, 1]")
         if self.observation_space is not None and self.action_space is not None:
-            e.extend(check_spaces(self.observation_space, self.action_space))
-        return e
+            errors.extend(check_spaces(self.observation_space, self.action_space))
+        return errors
 
     def get_default_rl_module_spec(self) -> RLModuleSpec:
         from auv_ray.algorithms.dreamerv2.dreamerv2_rl_module import DreamerV2TorchRLModule
@@ -353,7 +368,8 @@ class DreamerV2Config(AlgorithmConfig):
             "model_overrides": dict(self.model_overrides),
             "seed": None if self.seed is None else int(self.seed),
             "expl_noise": float(self.expl_noise),
-            "dreamer_hyper": self.loss_hyperparameters(),
+            # Plain values (Tune may hold search objects here); the RLModule types them once.
+            "dreamer_loss": self._loss_values(),
         }
 
     def build_env_to_module_connector(self, env, spaces=None, device=None):

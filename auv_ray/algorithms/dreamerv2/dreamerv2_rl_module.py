@@ -28,6 +28,7 @@ from ray.rllib.core.columns import Columns
 from ray.rllib.core.rl_module.torch.torch_rl_module import TorchRLModule
 
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
+from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
@@ -57,11 +58,13 @@ class DreamerV2TorchRLModule(TorchRLModule):
             "expl_noise": float(config.get("expl_noise", 0.0)),
         }
         self.model = DreamerV2Model(self.observation_space, self.action_space, model_config)
-        hyper = config.get("dreamer_hyper")
-        if hyper is not None:
-            hyper = dict(hyper)
-            hyper["actor_grad"] = resolve_actor_grad(hyper["actor_grad"], self.action_space)
-        self.loss_hyper = hyper
+        loss_values = config.get("dreamer_loss")
+        self.loss_config: DreamerV2LossConfig | None = None
+        if loss_values is not None:
+            loss_config = DreamerV2LossConfig.from_mapping(loss_values)
+            self.loss_config = loss_config.with_actor_grad(
+                resolve_actor_grad(loss_config.actor_grad, self.action_space)
+            )
         self._obs_is_dict = isinstance(self.observation_space, gym.spaces.Dict)
 
     def reseed(self, seed: int) -> None:
@@ -96,12 +99,12 @@ class DreamerV2TorchRLModule(TorchRLModule):
         return self._act(batch, explore=True)
 
     def _forward_train(self, batch: dict[str, Any], **kwargs) -> dict[str, Any]:
-        if self.loss_hyper is None:
+        if self.loss_config is None:
             raise ValueError(
-                "DreamerV2TorchRLModule has no 'dreamer_hyper' in its model_config; "
+                "DreamerV2TorchRLModule has no 'dreamer_loss' in its model_config; "
                 "build it through DreamerV2Config to train"
             )
-        losses, metrics = self.model.compute_losses(self._train_batch(batch), self.loss_hyper)
+        losses, metrics = self.model.compute_losses(self._train_batch(batch), self.loss_config)
         return {"losses": losses, "metrics": metrics}
 
     # ------------------------------------------------------------ helpers

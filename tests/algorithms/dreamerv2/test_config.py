@@ -1,10 +1,13 @@
 """DreamerV2Config: builder, schedule, and validate() messages that name the bad setting."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config
+from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
 
@@ -39,14 +42,56 @@ def test_schedule_is_ratio_when_training_ratio_is_set():
     assert small_config(train_every=10).schedule == ("every", 10.0)
 
 
-def test_loss_hyperparameters_and_model_config_reach_the_module():
+def test_loss_config_and_model_config_reach_the_module():
     config = small_config(kl_scale=0.1, loss_scales={"reward": 2.0}).debugging(seed=3)
-    hyper = config.loss_hyperparameters()
-    assert hyper["kl_scale"] == 0.1 and hyper["loss_scales"] == {"reward": 2.0}
-    assert hyper["horizon"] == 5 and hyper["actor_grad"] == "auto"
+    loss_config = config.loss_config()
+    assert loss_config.kl_scale == 0.1 and loss_config.loss_scales == {"reward": 2.0}
+    assert loss_config.horizon == 5 and loss_config.actor_grad == "auto"
     model_config = config.model_config
     assert model_config["model_size"] == "nano" and model_config["seed"] == 3
-    assert model_config["dreamer_hyper"] == hyper
+    assert DreamerV2LossConfig(**model_config["dreamer_loss"]) == loss_config
+    module = config.get_rl_module_spec(
+        env=None,
+        spaces={
+            "default_policy": (gym.spaces.Box(-1, 1, (3,), np.float32), gym.spaces.Box(-1, 1, (2,)))
+        },
+    ).build()
+    # The module types the config once and resolves "auto" by its (Box) action space.
+    assert module.loss_config == dataclasses.replace(loss_config, actor_grad="dynamics")
+
+
+def test_loss_config_defaults_are_the_official_dreamerv2_values():
+    defaults = DreamerV2LossConfig()
+    assert (defaults.gamma, defaults.lambda_, defaults.horizon) == (0.99, 0.95, 15)
+    assert (defaults.kl_balance, defaults.kl_free_nats, defaults.kl_scale) == (0.8, 1.0, 1.0)
+    assert defaults.actor_entropy == 2e-3 and defaults.actor_grad_mix == 0.1
+    assert defaults.reward_transform == "tanh" and defaults.pred_continue
+    assert not defaults.return_normalization  # a DreamerV3 technique, off by default
+    assert DreamerV2Config().loss_config() == defaults
+
+
+@pytest.mark.parametrize(
+    ("overrides", "fragment"),
+    [
+        ({"kl_balance": 2.0}, "kl_balance=2.0 must lie in [0, 1]"),
+        ({"horizon": 1}, "horizon_H=1 must be an int >= 2"),
+        ({"return_norm_decay": 1.0}, "return_norm_decay=1.0 must lie in [0, 1)"),
+        ({"return_norm_limit": 0.0}, "return_norm_limit=0.0 must lie in (0, inf)"),
+        ({"pred_continue": 1}, "pred_continue=1 must be True or False"),
+        ({"actor_grad": "up"}, "actor_grad='up' is unknown"),
+    ],
+)
+def test_loss_config_range_checks_name_the_setting(overrides, fragment):
+    with pytest.raises(ValueError, match="DreamerV2LossConfig") as info:
+        DreamerV2LossConfig(**overrides)
+    assert fragment in str(info.value)
+
+
+def test_loss_config_from_mapping_rejects_unknown_keys():
+    with pytest.raises(ValueError, match=r"unknown loss hyperparameters \['horizont'\]"):
+        DreamerV2LossConfig.from_mapping({"horizont": 3})
+    config = DreamerV2LossConfig.from_mapping({"horizon": 3})
+    assert config.horizon == 3 and DreamerV2LossConfig.from_mapping(config) is config
 
 
 @pytest.mark.parametrize(
@@ -69,6 +114,9 @@ def test_loss_hyperparameters_and_model_config_reach_the_module():
         ({"weight_decay": 1.0}, "weight_decay=1.0"),
         ({"gamma": 0.0}, "gamma=0.0"),
         ({"slow_critic_update": 0}, "slow_critic_update=0"),
+        ({"pretrain_updates": -1}, "pretrain_updates=-1"),
+        ({"return_norm_decay": 1.5}, "return_norm_decay=1.5"),
+        ({"expl_noise": 2.0}, "expl_noise=2.0"),
     ],
 )
 def test_validate_names_the_incoherent_setting(training, fragment):
