@@ -30,6 +30,9 @@ class ModelSize:
         head_units, head_layers: reward and continue heads.
         actor_units, actor_layers, critic_units, critic_layers: behaviour networks.
         min_std: actor's minimum scale for continuous actions.
+        ray_depth: channel multiplier of the rangefinder encoder, a 1-D CNN with circular
+            padding over the rays of 2-D ``[channels, rays]`` observations (depths d, 2d, 4d, 8d);
+            0 flattens those observations into the vector MLP instead.
     """
 
     deter: int
@@ -46,6 +49,7 @@ class ModelSize:
     critic_units: int
     critic_layers: int
     min_std: float = 0.1
+    ray_depth: int = 8
 
 
 def _uniform(deter, hidden, stoch, classes, cnn_depth, units, layers) -> ModelSize:
@@ -96,6 +100,8 @@ def resolve_model_size(model_config: dict) -> ModelSize:
                     f"model_config['min_std'] must be a positive number, got {value!r}"
                 )
         elif not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            if key == "ray_depth" and value == 0:
+                continue  # flatten the rays into the vector MLP
             raise ValueError(f"model_config[{key!r}] must be a positive integer, got {value!r}")
     return dataclasses.replace(PRESETS[name], **overrides)
 

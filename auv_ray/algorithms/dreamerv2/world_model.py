@@ -44,7 +44,7 @@ class WorldModel(nn.Module):
     """Encoder + RSSM + decoder + reward head + continue head.
 
     Args:
-        obs_shapes: observation key → shape (1-D vectors, 3-D HWC images).
+        obs_shapes: observation key → shape (1-D vectors, 2-D rangefinders, 3-D HWC images).
         action_dim: size of the (one-hot or continuous) action vector.
         size: network sizes.
     """
@@ -54,7 +54,7 @@ class WorldModel(nn.Module):
         self.obs_shapes = {k: tuple(int(d) for d in v) for k, v in obs_shapes.items()}
         self.action_dim = action_dim
         self.encoder = MultiEncoder(
-            self.obs_shapes, size.cnn_depth, size.mlp_units, size.mlp_layers
+            self.obs_shapes, size.cnn_depth, size.mlp_units, size.mlp_layers, size.ray_depth
         )
         self.rssm = RSSM(
             self.encoder.embed_dim, action_dim, size.deter, size.hidden, size.stoch, size.classes

@@ -69,7 +69,7 @@ def test_decoder_upsamples_1_5_13_30_64_and_returns_hwc():
 
 
 def test_unsupported_observation_shapes_are_rejected():
-    with pytest.raises(ValueError, match="1-D vectors and 3-D"):
-        MultiEncoder({"grid": (8, 8)}, 4, 8, 1)
+    with pytest.raises(ValueError, match="1-D vectors, 2-D"):
+        MultiEncoder({"volume": (2, 8, 8, 1)}, 4, 8, 1)
     with pytest.raises(ValueError, match="64×64"):
         MultiDecoder(10, {"image": (32, 32, 3)}, 4, 8, 1)

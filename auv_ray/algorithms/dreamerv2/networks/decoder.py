@@ -4,10 +4,13 @@ Images: Linear(features → 32·d) → 1×1 map → ConvTranspose2d kernels 5, 5
 4d, 2d, d, C with ELU between (1 → 5 → 13 → 30 → 64), split back into the image keys. Predictions are
 the means of unit-variance Normals in the preprocessed space [−0.5, 0.5], in NCHW layout like the
 encoder's preprocessed inputs (the world model's ``decode`` returns HWC). Vectors: an
-ELU MLP trunk shared by all vector keys and one linear output layer per key.
+ELU MLP trunk shared by all vector and rangefinder keys and one linear output layer per key
+(a rangefinder key's ``[channels, rays]`` prediction is that layer's output reshaped).
 """
 
 from __future__ import annotations
+
+import math
 
 import torch
 from torch import nn
@@ -39,7 +42,8 @@ class MultiDecoder(nn.Module):
     ):
         super().__init__()
         self.shapes = dict(shapes)
-        self.image_keys, self.vector_keys = split_keys(shapes)
+        self.image_keys, vector_keys, ray_keys = split_keys(shapes)
+        self.vector_keys = vector_keys + ray_keys  # decoded by the MLP, reshaped per key
         self.cnn_in: nn.Linear | None = None
         self.cnn: nn.Sequential | None = None
         self.mlp: MLP | None = None
@@ -67,7 +71,8 @@ class MultiDecoder(nn.Module):
         if self.vector_keys:
             self.mlp = MLP(feature_dim, mlp_units, mlp_layers)
             for key in self.vector_keys:
-                self.vector_out[key] = nn.Linear(self.mlp.out_dim, shapes[key][0])
+                out_dim = math.prod(shapes[key])
+                self.vector_out[key] = nn.Linear(self.mlp.out_dim, out_dim)
 
     def _deconv_from_vector(self, x_N_D: torch.Tensor) -> torch.Tensor:
         """The transposed-convolution stack applied to a 1×1 map with ``D`` channels.
@@ -93,5 +98,5 @@ class MultiDecoder(nn.Module):
         if self.mlp is not None:
             trunk = self.mlp(features)
             for key in self.vector_keys:
-                out[key] = self.vector_out[key](trunk)
+                out[key] = self.vector_out[key](trunk).view(-1, *self.shapes[key])
         return out

@@ -4,7 +4,10 @@ Image keys (3-D, HWC as the environment gives them, values in [0, 255]) are mapp
 (``x/255 − 0.5``) in CHW layout (:meth:`MultiEncoder.preprocess`), concatenated along channels and
 passed through 4 × Conv2d(kernel 4,
 stride 2, 'valid') + ELU with depths d, 2d, 4d, 8d (64 → 31 → 14 → 6 → 2). Vector keys (1-D) are
-concatenated and passed through an ELU MLP. The embedding is concat(CNN features, MLP features).
+concatenated and passed through an ELU MLP. Rangefinder keys (2-D ``[channels, rays]``) go
+through :class:`RayEncoder`, a 1-D CNN with circular padding (not part of DreamerV2), or, with
+``ray_depth`` 0, are flattened into the vector MLP. The embedding is the concatenation of the
+CNN, rangefinder and MLP features.
 """
 
 from __future__ import annotations
@@ -13,28 +16,34 @@ import torch
 from torch import nn
 
 from auv_ray.algorithms.dreamerv2.networks.mlp import MLP
+from auv_ray.algorithms.dreamerv2.networks.ray_encoder import RayEncoder
 
 CNN_KERNELS = (4, 4, 4, 4)
 
 
-def split_keys(shapes: dict[str, tuple[int, ...]]) -> tuple[list[str], list[str]]:
-    """Image keys (3-D HWC shapes) and vector keys (1-D shapes); anything else is an error."""
-    image_keys, vector_keys = [], []
+def split_keys(shapes: dict[str, tuple[int, ...]]) -> tuple[list[str], list[str], list[str]]:
+    """Image keys (3-D HWC shapes), vector keys (1-D) and rangefinder keys (2-D ``[C, rays]``);
+    anything else is an error."""
+    image_keys, vector_keys, ray_keys = [], [], []
     for key, shape in shapes.items():
         if len(shape) == 3:
             image_keys.append(key)
         elif len(shape) == 1:
             vector_keys.append(key)
+        elif len(shape) == 2:
+            ray_keys.append(key)
         else:
             raise ValueError(
-                f"observation {key!r} has shape {shape}; DreamerV2 supports 1-D vectors and 3-D "
-                "HWC images only"
+                f"observation {key!r} has shape {shape}; DreamerV2 supports 1-D vectors, 2-D "
+                "[channels, rays] rangefinders and 3-D HWC images only"
             )
     if image_keys:
         spatial = {shapes[k][:2] for k in image_keys}
         if len(spatial) != 1:
             raise ValueError(f"all image observations must share height and width, got {spatial}")
-    return image_keys, vector_keys
+    if len({shapes[k][1] for k in ray_keys}) > 1:
+        raise ValueError("all rangefinder observations must have the same number of rays")
+    return image_keys, vector_keys, ray_keys
 
 
 def preprocess_image(image_NHWC: torch.Tensor) -> torch.Tensor:
@@ -56,13 +65,21 @@ class MultiEncoder(nn.Module):
     """Encodes a dict of ``[N, ...]`` observations into ``[N, embed_dim]``."""
 
     def __init__(
-        self, shapes: dict[str, tuple[int, ...]], cnn_depth: int, mlp_units: int, mlp_layers: int
+        self,
+        shapes: dict[str, tuple[int, ...]],
+        cnn_depth: int,
+        mlp_units: int,
+        mlp_layers: int,
+        ray_depth: int = 0,
     ):
         super().__init__()
-        self.image_keys, self.vector_keys = split_keys(shapes)
+        self.image_keys, self.vector_keys, self.ray_keys = split_keys(shapes)
         self.embed_dim = 0
         self.cnn: nn.Sequential | None = None
+        self.ray_cnn: RayEncoder | None = None
         self.mlp: MLP | None = None
+        # Rangefinder keys flattened into the MLP (ray_depth 0), else encoded by the 1-D CNN.
+        self.flat_ray_keys = [] if ray_depth else list(self.ray_keys)
         if self.image_keys:
             height, width = shapes[self.image_keys[0]][:2]
             channels = sum(shapes[k][2] for k in self.image_keys)
@@ -80,8 +97,13 @@ class MultiEncoder(nn.Module):
             if out_h < 1 or out_w < 1:
                 raise ValueError(f"images of {height}×{width} are too small for the 4-layer CNN")
             self.embed_dim += in_channels * out_h * out_w
-        if self.vector_keys:
+        if self.ray_keys and ray_depth:
+            channels = sum(shapes[k][0] for k in self.ray_keys)
+            self.ray_cnn = RayEncoder(channels, shapes[self.ray_keys[0]][1], ray_depth)
+            self.embed_dim += self.ray_cnn.embed_dim
+        if self.vector_keys or self.flat_ray_keys:
             vector_dim = sum(shapes[k][0] for k in self.vector_keys)
+            vector_dim += sum(shapes[k][0] * shapes[k][1] for k in self.flat_ray_keys)
             self.mlp = MLP(vector_dim, mlp_units, mlp_layers)
             self.embed_dim += self.mlp.out_dim
 
@@ -100,8 +122,12 @@ class MultiEncoder(nn.Module):
             images = [inputs[k] for k in self.image_keys]
             image_NCHW = torch.cat(images, dim=1) if len(images) > 1 else images[0]
             parts.append(self.cnn(image_NCHW).flatten(1))
+        if self.ray_cnn is not None:
+            rays = [inputs[k] for k in self.ray_keys]
+            parts.append(self.ray_cnn(torch.cat(rays, dim=1) if len(rays) > 1 else rays[0]))
         if self.mlp is not None:
             vectors = [inputs[k] for k in self.vector_keys]
+            vectors += [inputs[k].flatten(1) for k in self.flat_ray_keys]
             parts.append(self.mlp(torch.cat(vectors, dim=-1) if len(vectors) > 1 else vectors[0]))
         return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
 
