@@ -3,7 +3,7 @@
 * :class:`OneHotStraightThrough` — categorical over the last axis whose samples are one-hot vectors
   with straight-through gradients, ``sample = onehot + probs − sg(probs)`` (DreamerV2 paper §2.1,
   Algorithm 1). Used for the 32×32 discrete latents and for discrete actions.
-* :class:`TruncatedNormalActor` — the continuous-action distribution of DreamerV2 (``trunc_normal``):
+* :class:`TruncatedNormalActor` — DreamerV2's continuous-action distribution (``trunc_normal``):
   a Normal truncated to [−1, 1] with ``loc = tanh(raw_loc)`` and
   ``scale = 2·sigmoid(raw_scale / 2) + min_std``; reparameterised samples clipped to
   [−1 + 1e−6, 1 − 1e−6] with a straight-through gradient. Independent over the action dimensions.
@@ -23,7 +23,7 @@ _CLIP_EPS = 1e-6
 
 
 class OneHotStraightThrough:
-    """Categorical distribution over the last axis of ``logits`` with one-hot straight-through samples.
+    """Categorical over the last axis of ``logits`` with one-hot straight-through samples.
 
     Args:
         logits: unnormalised log-probabilities ``[..., classes]``.
@@ -47,7 +47,7 @@ class OneHotStraightThrough:
         return self._straight_through(index)
 
     def mode(self) -> torch.Tensor:
-        """One-hot of the most likely class, also with a straight-through gradient (official code)."""
+        """One-hot of the most likely class, with a straight-through gradient (official code)."""
         return self._straight_through(torch.argmax(self.logits.detach(), dim=-1))
 
     def _straight_through(self, index: torch.Tensor) -> torch.Tensor:

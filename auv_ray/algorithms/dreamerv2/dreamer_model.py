@@ -189,7 +189,7 @@ class DreamerV2Model(nn.Module):
         return self._generators[key]
 
     def get_rng_state(self) -> dict[str, torch.Tensor]:
-        """Generator states per device (for exact checkpoint restore); includes the model's device."""
+        """Generator states per device (for exact checkpoint restore), the model's included."""
         self.generator(self._device())
         return {key: gen.get_state() for key, gen in self._generators.items()}
 
@@ -215,7 +215,8 @@ class DreamerV2Model(nn.Module):
         if self.obs_is_dict:
             if not isinstance(obs, dict):
                 raise ValueError(
-                    f"observations must be a dict with keys {sorted(self.obs_shapes)}, got {type(obs).__name__}"
+                    f"observations must be a dict with keys {sorted(self.obs_shapes)}, got "
+                    f"{type(obs).__name__}"
                 )
             return dict(obs)
         if isinstance(obs, dict):

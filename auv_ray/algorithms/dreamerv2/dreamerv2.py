@@ -123,7 +123,8 @@ class DreamerV2Config(AlgorithmConfig):
         self.model_size = "small"  # "nano" (tests) | "small" (CPU) | "thesis" (≈18 M params)
         self.model_overrides: dict = {}  # preset fields to override, e.g. {"deter": 64}
         self.expl_noise = 0.0  # official expl_noise 0.0: exploration by the actor's entropy only
-        # Replayed sequences, official configs.yaml: dataset {batch: 16, length: 50} (paper D.1: B = L = 50).
+        # Replayed sequences, official configs.yaml: dataset {batch: 16, length: 50}
+        # (paper D.1: B = L = 50).
         self.batch_size_B = 16
         self.batch_length_L = 50
         self.horizon_H = 15  # imagination horizon H (paper §2.2, Table D.1)
@@ -155,8 +156,9 @@ class DreamerV2Config(AlgorithmConfig):
         self.return_normalization = False
         self.return_norm_decay = 0.99
         self.return_norm_limit = 1.0
-        # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each, decoupled weight
-        # decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4; thesis: 1e-5 all).
+        # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each,
+        # decoupled weight decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4;
+        # thesis: 1e-5 all).
         self.world_model_lr = 1e-4
         self.actor_lr = 8e-5
         self.critic_lr = 2e-4
@@ -165,9 +167,9 @@ class DreamerV2Config(AlgorithmConfig):
         self.weight_decay = 1e-6
         self.slow_critic_update = 100  # hard copy every 100 updates (paper §2.2)
         self.max_consecutive_nonfinite = 10
-        # Schedule, official `train.py`: prefill 10000 random steps (thesis 50000), then one update every
-        # train_every = 5 env steps (thesis 10). training_ratio (replayed rows per env step)
-        # replaces train_every when set; setting both is an error.
+        # Schedule, official `train.py`: prefill 10000 random steps (thesis 50000), then one
+        # update every train_every = 5 env steps (thesis 10). training_ratio (replayed rows per
+        # env step) replaces train_every when set; setting both is an error.
         self.prefill_steps = 10_000
         # Official `pretrain`: gradient updates right after prefill (defaults 1, DMC 100); they
         # are extra and owe nothing to the schedule.

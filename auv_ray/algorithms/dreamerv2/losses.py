@@ -1,5 +1,6 @@
 """DreamerV2 losses as pure functions (Hafner et al., "Mastering Atari with Discrete World Models",
-ICLR 2021; official code danijar/dreamerv2 @07d906e, `agent.py`, `common/nets.py`, `common/other.py`).
+ICLR 2021; official code danijar/dreamerv2 @07d906e, `agent.py`, `common/nets.py`,
+`common/other.py`).
 
 Every function takes explicit tensors and returns tensors; none owns parameters. Equation numbers
 refer to the DreamerV2 paper. The thesis' versions of eqs. 2.22 and 2.29–2.31 contain errors (the
@@ -66,7 +67,8 @@ def kl_balanced_loss(
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """KL balancing (paper eq. 2 and Algorithm 2; official `EnsembleRSSM.kl_loss`, forward=False).
 
-    ``loss = balance · max(mean KL(sg(q) ‖ p), free) + (1 − balance) · max(mean KL(q ‖ sg(p)), free)``
+    ``loss = balance · max(mean KL(sg(q) ‖ p), free)
+    + (1 − balance) · max(mean KL(q ‖ sg(p)), free)``
     so the prior p is trained towards the posterior q with weight ``balance`` and the posterior is
     regularised towards the prior with ``1 − balance``. KL is summed over the latent variables;
     with ``free_avg`` it is averaged over all leading dims before the free-nats clamp (so the

@@ -34,7 +34,8 @@ def check_spaces(observation_space: gym.Space, action_space: gym.Space) -> list[
 
 
 def resolve_actor_grad(actor_grad: str, action_space: gym.Space) -> str:
-    """Resolves ``"auto"``: REINFORCE for Discrete, dynamics backprop for Box (official ``actor_grad: auto``)."""
+    """Resolves ``"auto"``: REINFORCE for Discrete, dynamics backprop for Box (official
+    ``actor_grad: auto``)."""
     if actor_grad != "auto":
         return actor_grad
     return "reinforce" if isinstance(action_space, gym.spaces.Discrete) else "dynamics"
