@@ -1,26 +1,45 @@
-"""Seconds per DreamerV2 gradient update at each size preset, against RLlib's own DreamerV3.
+"""Seconds per DreamerV2 gradient update, where the time goes, and RLlib's DreamerV3 beside it.
 
 One update = world-model + actor + critic losses, a backward pass per optimizer (like the
-learner), global-norm clipping at 100 and three Adam steps. Batch B × L of 64×64×3 image + 7-dim
-dense observations with a 2-d Box action, imagination horizon H. RLlib's DreamerV3 is timed in the
-same process on the same batch shape through its own TorchLearner (``Learner.update``), with the
-model size nearest in parameter count to each of our presets (its encoder takes one image key, so
-it gets the image only). The two are timed alternately, update by update, and the speed-up is the
-median of the per-pair ratios: on a shared machine the absolute seconds drift with the load, the
-ratio much less.
+learner), global-norm clipping at 100 and three Adam steps, on a fixed random batch B × L with
+imagination horizon H. Two observation kinds:
+
+* ``vector`` — a Pendulum-shaped batch: 3-dim vector observation, 1-d Box action;
+* ``image`` — 64×64×3 image + 7-dim dense observation, 2-d Box action.
+
+Each row times our update against RLlib's own DreamerV3 ``Learner.update`` on the same batch shape
+(its encoder takes one key, so for ``image`` it gets the image only), at the RLlib model size
+nearest in trainable parameters (actor + critic + world model, EMA copies excluded). The updates
+alternate one by one in the same process and the speed-ups are medians of per-pair ratios: on a
+shared machine the absolute seconds drift with the load, the ratios much less. ``per param`` is
+the speed-up in seconds per update per million parameters.
+
+``--baseline-tree DIR`` adds a third contender: the same update built from another checkout of
+this repository (e.g. a ``git worktree`` of an older commit), interleaved with the rest, so that a
+change is measured as a ratio against its predecessor in one run.
+
+The per-part table comes from one ``torch.profiler`` pass per row (after the timed updates):
+milliseconds inside the model's ``dreamer/*`` ranges (encoder, RSSM posterior scan, decoder,
+imagination loop, prediction heads) and the benchmark's own ones (per-optimizer backward,
+clipping + Adam steps). ``python`` is the time inside those ranges that no torch operator
+accounts for (interpreter and dispatch glue). The profiler's own overhead inflates the total a
+little; read the shares, not the absolute milliseconds.
 
 Usage::
 
-    python benchmarks/dreamer_update.py                     # nano, small, thesis vs RLlib DV3
-    python benchmarks/dreamer_update.py --sizes small --repeats 5 --no-rllib
+    python benchmarks/dreamer_update.py                          # nano/small/thesis, both kinds
+    python benchmarks/dreamer_update.py --sizes small --obs vector --repeats 5 --no-rllib
+    python benchmarks/dreamer_update.py --baseline-tree /tmp/auv_ray_old --no-rllib
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import os
 import statistics
+import sys
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -29,34 +48,63 @@ os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-
-from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model  # noqa: E402
+from torch.profiler import ProfilerActivity, profile, record_function  # noqa: E402
 
 RLLIB_SIZES = ("nano", "micro", "mini", "XXS", "XS", "S")
-
-OBS_SPACE = gym.spaces.Dict(
-    {
-        "dense": gym.spaces.Box(-1.0, 1.0, (7,), np.float32),
-        "image": gym.spaces.Box(0, 255, (64, 64, 3), np.uint8),
-    }
+OBS_KINDS = ("vector", "image")
+LOSS_ORDER = ("actor", "critic", "world_model")
+#: Profiler ranges reported per row, in display order (model ranges, then benchmark ranges).
+PARTS = (
+    ("encoder", "dreamer/encoder"),
+    ("RSSM scan", "dreamer/rssm_scan"),
+    ("decoder", "dreamer/decoder"),
+    ("imagination", "dreamer/imagination"),
+    ("heads", "dreamer/heads"),
+    ("fwd other", None),
+    ("bwd actor", "bench/backward_actor"),
+    ("bwd critic", "bench/backward_critic"),
+    ("bwd wm", "bench/backward_world_model"),
+    ("optim", "bench/optimizer"),
+    ("python", None),
 )
-ACTION_SPACE = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
 
 
-def make_batch(batch: int, length: int, seed: int = 0) -> dict:
+def spaces(kind: str) -> tuple[gym.Space, gym.Space]:
+    """(observation space, action space) of an observation kind."""
+    if kind == "vector":
+        return (
+            gym.spaces.Box(-1.0, 1.0, (3,), np.float32),
+            gym.spaces.Box(-1.0, 1.0, (1,), np.float32),
+        )
+    obs = gym.spaces.Dict(
+        {
+            "dense": gym.spaces.Box(-1.0, 1.0, (7,), np.float32),
+            "image": gym.spaces.Box(0, 255, (64, 64, 3), np.uint8),
+        }
+    )
+    return obs, gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+
+def make_batch(kind: str, batch: int, length: int, seed: int = 0) -> dict:
     """Random replay batch in the DreamerV2 alignment (is_first at the window start)."""
     gen = torch.Generator().manual_seed(seed)
+    obs_space, action_space = spaces(kind)
+    action_dim = action_space.shape[0]
     is_first = torch.zeros(batch, length)
     is_first[:, 0] = 1.0
-    prev_actions = torch.rand(batch, length, 2, generator=gen) * 2 - 1
+    prev_actions = torch.rand(batch, length, action_dim, generator=gen) * 2 - 1
     prev_actions[:, 0] = 0.0
-    return {
-        "obs": {
+    if kind == "vector":
+        obs = torch.randn(batch, length, 3, generator=gen)
+    else:
+        obs = {
             "dense": torch.randn(batch, length, 7, generator=gen),
             "image": torch.randint(
                 0, 256, (batch, length, 64, 64, 3), generator=gen, dtype=torch.uint8
             ),
-        },
+        }
+    return {
+        "obs": obs,
         "prev_actions": prev_actions,
         "rewards": torch.randn(batch, length, generator=gen),
         "is_first": is_first,
@@ -64,25 +112,53 @@ def make_batch(batch: int, length: int, seed: int = 0) -> dict:
     }
 
 
-def ours_update_fn(size: str, batch: dict, horizon: int):
-    """(update function, parameter counts) for our model with three Adam optimizers."""
-    model = DreamerV2Model(OBS_SPACE, ACTION_SPACE, {"model_size": size, "seed": 0})
+def load_model_class(tree: str | None):
+    """``DreamerV2Model`` from this checkout, or from the checkout at ``tree``.
+
+    A class from another tree keeps references to its own modules, so after importing it the
+    ``auv_ray`` entries are dropped from ``sys.modules`` and the current tree imports afresh.
+    """
+    if tree is None:
+        return importlib.import_module("auv_ray.algorithms.dreamerv2.dreamer_model").DreamerV2Model
+    saved_path = list(sys.path)
+    saved_modules = {k: v for k, v in sys.modules.items() if k.split(".")[0] == "auv_ray"}
+    for key in saved_modules:
+        del sys.modules[key]
+    sys.path.insert(0, os.path.abspath(tree))
+    try:
+        cls = importlib.import_module("auv_ray.algorithms.dreamerv2.dreamer_model").DreamerV2Model
+    finally:
+        sys.path[:] = saved_path
+        for key in [k for k in sys.modules if k.split(".")[0] == "auv_ray"]:
+            del sys.modules[key]
+        sys.modules.update(saved_modules)
+    return cls
+
+
+def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int):
+    """(update function, parameter counts) for a model with three Adam optimizers."""
+    obs_space, action_space = spaces(kind)
+    model = model_class(obs_space, action_space, {"model_size": size, "seed": 0})
     parts = {"world_model": model.world_model, "actor": model.actor, "critic": model.critic}
     lrs = {"world_model": 1e-4, "actor": 8e-5, "critic": 8e-5}
     optimizers = {
         name: torch.optim.Adam(module.parameters(), lr=lrs[name], eps=1e-5)
         for name, module in parts.items()
     }
+    params = {name: list(module.parameters()) for name, module in parts.items()}
     hyper = {"horizon": horizon}
 
     def update() -> None:
-        losses, _ = model.compute_losses(batch, hyper)
-        for index, name in enumerate(("actor", "critic", "world_model")):
-            optimizers[name].zero_grad(set_to_none=True)
-            losses[name].backward(retain_graph=index < 2)
-        for name, module in parts.items():
-            torch.nn.utils.clip_grad_norm_(module.parameters(), 100.0)
-            optimizers[name].step()
+        with record_function("bench/forward"):
+            losses, _ = model.compute_losses(batch, hyper)
+        for index, name in enumerate(LOSS_ORDER):
+            with record_function(f"bench/backward_{name}"):
+                optimizers[name].zero_grad(set_to_none=True)
+                losses[name].backward(inputs=params[name], retain_graph=index < 2)
+        with record_function("bench/optimizer"):
+            for name in parts:
+                torch.nn.utils.clip_grad_norm_(params[name], 100.0)
+                optimizers[name].step()
 
     return update, model.parameter_counts()
 
@@ -102,17 +178,39 @@ def time_interleaved(fns: dict, repeats: int, warmup: int) -> dict[str, list[flo
     return times
 
 
-def rllib_learner(size: str, batch_size: int, length: int, horizon: int):
-    """RLlib DreamerV3 TorchLearner built locally (no Ray workers) for image observations."""
+def profile_parts(update) -> dict[str, float]:
+    """Milliseconds per part of one profiled update (see the module docstring)."""
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        start = time.perf_counter()
+        update()
+        wall_ms = (time.perf_counter() - start) * 1e3
+    events = prof.events()
+    total: dict[str, float] = {}
+    glue_us = 0.0
+    for event in events:
+        if event.name.startswith(("dreamer/", "bench/")):
+            total[event.name] = total.get(event.name, 0.0) + event.cpu_time_total
+            glue_us += event.self_cpu_time_total
+    out = {label: total.get(name, 0.0) / 1e3 for label, name in PARTS if name is not None}
+    inner = sum(out[k] for k in ("encoder", "RSSM scan", "decoder", "imagination", "heads"))
+    # Heads run inside the imagination range only through the actor; ours are outside it.
+    out["fwd other"] = max(0.0, total.get("bench/forward", 0.0) / 1e3 - inner)
+    out["python"] = glue_us / 1e3
+    out["total"] = wall_ms
+    return out
+
+
+def rllib_learner(kind: str, size: str, batch_size: int, length: int, horizon: int):
+    """RLlib DreamerV3 TorchLearner built locally (no Ray workers)."""
     from ray.rllib.algorithms.dreamerv3 import DreamerV3Config
 
+    obs_space, action_space = spaces(kind)
+    if kind == "image":
+        obs_space = gym.spaces.Box(-1.0, 1.0, (64, 64, 3), np.float32)
     config = (
         DreamerV3Config()
         .framework("torch")
-        .environment(
-            observation_space=gym.spaces.Box(-1.0, 1.0, (64, 64, 3), np.float32),
-            action_space=ACTION_SPACE,
-        )
+        .environment(observation_space=obs_space, action_space=action_space)
         .training(
             model_size=size, batch_size_B=batch_size, batch_length_T=length, horizon_H=horizon
         )
@@ -124,8 +222,7 @@ def rllib_learner(size: str, batch_size: int, length: int, horizon: int):
         .learners(num_learners=0)
         .env_runners(num_env_runners=0)
     )
-    learner = config.build_learner()
-    return learner, config
+    return config.build_learner()
 
 
 def rllib_param_count(learner) -> int:
@@ -135,18 +232,32 @@ def rllib_param_count(learner) -> int:
     return sum(p.numel() for name, p in module.named_parameters() if "ema" not in name)
 
 
-def rllib_update_fn(learner, batch_size: int, length: int):
+def nearest_rllib(kind: str, params: int, args, cache: dict):
+    """(size name, parameter count, learner) of the RLlib size nearest to ``params``."""
+    counts = cache.setdefault(kind, {})
+    for size in args.rllib_sizes:
+        if size not in counts:
+            learner = rllib_learner(kind, size, args.batch, args.length, args.horizon)
+            counts[size] = rllib_param_count(learner)
+            del learner
+    size = min(counts, key=lambda k: abs(counts[k] - params))
+    return size, counts[size], rllib_learner(kind, size, args.batch, args.length, args.horizon)
+
+
+def rllib_update_fn(learner, kind: str, batch_size: int, length: int):
     """Update function feeding RLlib's DreamerV3 learner a fixed random [B, T] batch."""
     from ray.rllib.core import DEFAULT_MODULE_ID
     from ray.rllib.policy.sample_batch import MultiAgentBatch, SampleBatch
     from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME
 
     rng = np.random.default_rng(0)
+    obs_shape = (3,) if kind == "vector" else (64, 64, 3)
+    action_dim = 1 if kind == "vector" else 2
     is_first = np.zeros((batch_size, length), np.float32)
     is_first[:, 0] = 1.0
     sample = {
-        "obs": rng.uniform(-1, 1, (batch_size, length, 64, 64, 3)).astype(np.float32),
-        "actions": rng.uniform(-1, 1, (batch_size, length, 2)).astype(np.float32),
+        "obs": rng.uniform(-1, 1, (batch_size, length, *obs_shape)).astype(np.float32),
+        "actions": rng.uniform(-1, 1, (batch_size, length, action_dim)).astype(np.float32),
         "rewards": rng.normal(size=(batch_size, length)).astype(np.float32),
         "is_first": is_first,
         "is_terminated": np.zeros((batch_size, length), np.float32),
@@ -159,83 +270,125 @@ def rllib_update_fn(learner, batch_size: int, length: int):
     return update
 
 
+def median_ratio(numerators: list[float], denominators: list[float]) -> float:
+    return statistics.median(n / d for n, d in zip(numerators, denominators, strict=True))
+
+
+def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dict:
+    """Times one (preset, observation kind) row and profiles our update once."""
+    batch = make_batch(kind, args.batch, args.length)
+    fns, row = {}, {"size": size, "kind": kind}
+    for name, cls in classes.items():
+        fns[name], counts = ours_update_fn(cls, size, kind, batch, args.horizon)
+        if name == "ours":
+            row.update(params=counts["total"], wm_params=counts["world_model"])
+    print(f"ours {size} {kind}: {counts}", flush=True)
+    if not args.no_rllib:
+        nearest, count, learner = nearest_rllib(kind, row["params"], args, rllib_cache)
+        fns["rllib"] = rllib_update_fn(learner, kind, args.batch, args.length)
+        row.update(rllib_size=nearest, rllib_params=count)
+    load_before = os.getloadavg()[0]
+    times = time_interleaved(fns, args.repeats, args.warmup)
+    row["load"] = (load_before + os.getloadavg()[0]) / 2
+    row["s"] = statistics.median(times["ours"])
+    if "baseline" in times:
+        row["baseline_s"] = statistics.median(times["baseline"])
+        row["vs_baseline"] = median_ratio(times["baseline"], times["ours"])
+    if "rllib" in times:
+        row["rllib_s"] = statistics.median(times["rllib"])
+        row["ratio"] = median_ratio(times["rllib"], times["ours"])
+        row["per_param"] = row["ratio"] * row["params"] / row["rllib_params"]
+    if not args.no_profile:
+        row["parts"] = profile_parts(fns["ours"])
+    print({k: [round(t, 3) for t in v] for k, v in times.items()}, flush=True)
+    return row
+
+
+def format_row(row: dict, steps: int) -> str:
+    cells = [
+        row["size"],
+        row["kind"],
+        f"{row['params'] / 1e6:.2f} M",
+        f"{row['s']:.3f}",
+        f"{steps / row['s']:.0f}",
+    ]
+    if "vs_baseline" in row:
+        cells += [f"{row['baseline_s']:.3f}", f"{row['vs_baseline']:.2f}×"]
+    if "rllib_s" in row:
+        cells += [
+            f"{row['rllib_size']} ({row['rllib_params'] / 1e6:.2f} M)",
+            f"{row['rllib_s']:.3f}",
+            f"{row['ratio']:.2f}×",
+            f"{row['per_param']:.2f}×",
+        ]
+    cells.append(f"{row['load']:.1f}")
+    return "| " + " | ".join(cells) + " |"
+
+
+def print_tables(rows: list[dict], args) -> None:
+    steps = args.batch * args.length
+    print()
+    print(
+        f"B={args.batch} L={args.length} H={args.horizon}, torch threads {args.threads}, "
+        f"{args.repeats} interleaved repeats after {args.warmup} warm-up; ratios = medians of "
+        "per-repeat ratios; load = 1-min load average during the row"
+    )
+    header = ["preset", "obs", "params", "s/update", "replayed steps/s"]
+    if "vs_baseline" in rows[0]:
+        header += ["baseline s/update", "speed-up vs baseline"]
+    if "rllib_s" in rows[0]:
+        header += ["RLlib DV3 size (params)", "RLlib s/update", "speed-up", "per param"]
+    header.append("load avg")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for row in rows:
+        print(format_row(row, steps))
+    if "parts" not in rows[0]:
+        return
+    print()
+    print("Where one update's time goes (ms in one profiled update; % of its total):")
+    labels = [label for label, _ in PARTS]
+    print("| preset | obs | " + " | ".join(labels) + " | total |")
+    print("|" + "---|" * (len(labels) + 3))
+    for row in rows:
+        parts = row["parts"]
+        cells = [f"{parts[k]:.0f} ({100 * parts[k] / parts['total']:.0f} %)" for k in labels]
+        print(
+            f"| {row['size']} | {row['kind']} | " + " | ".join(cells) + f" | {parts['total']:.0f} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", nargs="+", default=["nano", "small", "thesis"])
+    parser.add_argument("--obs", nargs="+", default=list(OBS_KINDS), choices=OBS_KINDS)
     parser.add_argument("--batch", type=int, default=16)
     parser.add_argument("--length", type=int, default=50)
     parser.add_argument("--horizon", type=int, default=15)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--no-rllib", action="store_true", help="time our model only")
+    parser.add_argument("--no-rllib", action="store_true", help="skip RLlib's DreamerV3")
+    parser.add_argument("--no-profile", action="store_true", help="skip the per-part profile")
+    parser.add_argument("--rllib-sizes", nargs="+", default=list(RLLIB_SIZES))
+    parser.add_argument(
+        "--baseline-tree", default=None, help="another checkout to time interleaved with ours"
+    )
     args = parser.parse_args()
+    if args.threads < 1:
+        parser.error(f"--threads must be >= 1, got {args.threads}")
     torch.set_num_threads(args.threads)
     logging.basicConfig(level=logging.WARNING)
-
-    batch = make_batch(args.batch, args.length)
-    steps = args.batch * args.length
-    rllib_learners: dict[str, tuple[int, object]] = {}
-    if not args.no_rllib:
-        for size in RLLIB_SIZES:
-            learner, _ = rllib_learner(size, args.batch, args.length, args.horizon)
-            rllib_learners[size] = (rllib_param_count(learner), learner)
+    classes = {"ours": load_model_class(None)}
+    if args.baseline_tree is not None:
+        classes["baseline"] = load_model_class(args.baseline_tree)
+    rllib_cache: dict = {}
     rows = []
-    for size in args.sizes:
-        ours, counts = ours_update_fn(size, batch, args.horizon)
-        print(f"ours {size}: {counts}", flush=True)
-        fns = {"ours": ours}
-        row = {"size": size, "params": counts["total"]}
-        if rllib_learners:
-            nearest = min(rllib_learners, key=lambda k: abs(rllib_learners[k][0] - counts["total"]))
-            count, learner = rllib_learners[nearest]
-            fns["rllib"] = rllib_update_fn(learner, args.batch, args.length)
-            row.update(rllib_size=nearest, rllib_params=count)
-        times = time_interleaved(fns, args.repeats, args.warmup)
-        row["s"] = statistics.median(times["ours"])
-        if "rllib" in times:
-            row["rllib_s"] = statistics.median(times["rllib"])
-            row["ratio"] = statistics.median(
-                r / o for r, o in zip(times["rllib"], times["ours"], strict=True)
-            )
-        row["load"] = os.getloadavg()[0]
-        rows.append(row)
-        print(
-            _format_row(row, steps),
-            {k: [round(t, 3) for t in v] for k, v in times.items()},
-            flush=True,
-        )
-
-    print()
-    print(
-        f"B={args.batch} L={args.length} H={args.horizon}, image 64x64x3 + dense 7, Box(2), "
-        f"torch threads {args.threads}, {args.repeats} interleaved repeats after {args.warmup} "
-        "warm-up; speed-up = median of per-repeat RLlib/ours ratios"
-    )
-    print(
-        "| preset | params | s/update | replayed steps/s | RLlib DV3 size | RLlib params "
-        "| RLlib s/update | speed-up | load avg |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
-    for row in rows:
-        print(_format_row(row, steps))
-
-
-def _format_row(row: dict, steps: int) -> str:
-    ours = (
-        f"| {row['size']} | {row['params'] / 1e6:.2f} M | {row['s']:.3f} | {steps / row['s']:.0f} |"
-    )
-    load = f" {row['load']:.1f} |"
-    if "rllib_s" not in row:
-        return ours + " – | – | – | – |" + load
-    return (
-        ours
-        + (
-            f" {row['rllib_size']} | {row['rllib_params'] / 1e6:.2f} M | {row['rllib_s']:.3f} "
-            f"| {row['ratio']:.2f}× |"
-        )
-        + load
-    )
+    for kind in args.obs:
+        for size in args.sizes:
+            rows.append(run_row(size, kind, args, classes, rllib_cache))
+            print(format_row(rows[-1], args.batch * args.length), flush=True)
+    print_tables(rows, args)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from contextlib import contextmanager
 
 import torch
 from torch import nn
+from torch.profiler import record_function
 
 from auv_ray.algorithms.dreamerv2.model_sizes import ModelSize
 from auv_ray.algorithms.dreamerv2.networks.decoder import MultiDecoder
@@ -143,8 +144,10 @@ class WorldModel(nn.Module):
         batch, length = is_first.shape
         if state is not None and tuple(state["h"].shape[:1]) != (batch,):
             raise ValueError(f"state batch {tuple(state['h'].shape)} does not match B = {batch}")
-        embed = self.encoder.encode(inputs).unflatten(0, (batch, length))
-        out = self.rssm.observe(embed, prev_actions.float(), is_first, state, sample, generator)
+        with record_function("dreamer/encoder"):
+            embed = self.encoder.encode(inputs).unflatten(0, (batch, length))
+        with record_function("dreamer/rssm_scan"):
+            out = self.rssm.observe(embed, prev_actions.float(), is_first, state, sample, generator)
         latent_shape = (self.rssm.stoch, self.rssm.classes)
         return {
             "h": out["h"],
@@ -209,6 +212,10 @@ class WorldModel(nn.Module):
         """
         if horizon < 1:
             raise ValueError(f"imagination horizon must be >= 1, got {horizon}")
+        with record_function("dreamer/imagination"):
+            return self._imagine(start_state, policy, horizon, generator)
+
+    def _imagine(self, start_state, policy: Policy, horizon: int, generator) -> dict:
         state = {"h": start_state["h"], "z": start_state["z"]}
         hs, zs, actions, params = [state["h"]], [state["z"]], [], []
         for _ in range(horizon):

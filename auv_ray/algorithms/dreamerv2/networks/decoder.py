@@ -14,6 +14,7 @@ import math
 
 import torch
 from torch import nn
+from torch.profiler import record_function
 
 from auv_ray.algorithms.dreamerv2.networks.encoder import split_keys
 from auv_ray.algorithms.dreamerv2.networks.mlp import MLP
@@ -89,6 +90,10 @@ class MultiDecoder(nn.Module):
         return self.cnn[1:](x)
 
     def forward(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
+        with record_function("dreamer/decoder"):
+            return self._decode(features)
+
+    def _decode(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
         out: dict[str, torch.Tensor] = {}
         if self.cnn is not None:
             image_NCHW = self._deconv_from_vector(self.cnn_in(features))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.profiler import record_function
 
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough, TruncatedNormalActor
 from auv_ray.algorithms.dreamerv2.networks.mlp import MLP
@@ -23,7 +24,8 @@ class ScalarHead(nn.Module):
         self.net = MLP(feature_dim, units, layers, out_dim=1)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
-        return self.net(features).squeeze(-1)
+        with record_function("dreamer/heads"):
+            return self.net(features).squeeze(-1)
 
 
 class Actor(nn.Module):
