@@ -163,18 +163,18 @@ def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int)
     return update, model.parameter_counts()
 
 
-def time_interleaved(fns: dict, repeats: int, warmup: int) -> dict[str, list[float]]:
-    """Seconds per call of each function, alternating between them so that load drifts on a
-    shared machine hit all of them alike."""
+def time_interleaved(fns: dict, repeats: int, warmup: int, clock=time.process_time) -> dict:
+    """Seconds per call of each function by ``clock``, alternating between them so that load
+    drifts on a shared machine hit all of them alike."""
     for _ in range(warmup):
         for fn in fns.values():
             fn()
     times: dict[str, list[float]] = {name: [] for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
-            start = time.perf_counter()
+            start = clock()
             fn()
-            times[name].append(time.perf_counter() - start)
+            times[name].append(clock() - start)
     return times
 
 
@@ -288,7 +288,8 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
         fns["rllib"] = rllib_update_fn(learner, kind, args.batch, args.length)
         row.update(rllib_size=nearest, rllib_params=count)
     load_before = os.getloadavg()[0]
-    times = time_interleaved(fns, args.repeats, args.warmup)
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
+    times = time_interleaved(fns, args.repeats, args.warmup, clock)
     row["load"] = (load_before + os.getloadavg()[0]) / 2
     row["s"] = statistics.median(times["ours"])
     if "baseline" in times:
@@ -330,6 +331,7 @@ def print_tables(rows: list[dict], args) -> None:
     print()
     print(
         f"B={args.batch} L={args.length} H={args.horizon}, torch threads {args.threads}, "
+        f"{args.clock} seconds, "
         f"{args.repeats} interleaved repeats after {args.warmup} warm-up; ratios = medians of "
         "per-repeat ratios; load = 1-min load average during the row"
     )
@@ -368,6 +370,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument(
+        "--clock",
+        choices=("cpu", "wall"),
+        default="cpu",
+        help="cpu: process CPU seconds (robust to other jobs on the machine; with one thread "
+        "equal to the wall time of an idle machine); wall: elapsed seconds",
+    )
     parser.add_argument("--no-rllib", action="store_true", help="skip RLlib's DreamerV3")
     parser.add_argument("--no-profile", action="store_true", help="skip the per-part profile")
     parser.add_argument("--rllib-sizes", nargs="+", default=list(RLLIB_SIZES))

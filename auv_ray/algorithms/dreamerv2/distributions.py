@@ -42,8 +42,9 @@ class OneHotStraightThrough:
             device=self.logits.device,
             dtype=self.logits.dtype,
         )
-        gumbel = -torch.log(-torch.log(uniform.clamp(1e-20, 1.0 - 1e-7)))
-        index = torch.argmax(self.logits.detach() + gumbel, dim=-1)
+        # −log(−log u) + logits, computed in place on the fresh uniform draw.
+        gumbel = uniform.clamp_(1e-20, 1.0 - 1e-7).log_().neg_().log_().neg_()
+        index = torch.argmax(gumbel.add_(self.logits.detach()), dim=-1)
         return self._straight_through(index)
 
     def mode(self) -> torch.Tensor:
@@ -51,8 +52,7 @@ class OneHotStraightThrough:
         return self._straight_through(torch.argmax(self.logits.detach(), dim=-1))
 
     def _straight_through(self, index: torch.Tensor) -> torch.Tensor:
-        one_hot = F.one_hot(index, self.logits.shape[-1]).to(self.probs.dtype)
-        return one_hot + (self.probs - self.probs.detach())  # exactly one-hot forward
+        return _OneHotStraightThroughFn.apply(self.probs, index)
 
     def log_prob(self, one_hot: torch.Tensor) -> torch.Tensor:
         """Log-probability of one-hot values ``[..., classes]``; returns ``[...]``."""
@@ -61,6 +61,19 @@ class OneHotStraightThrough:
     def entropy(self) -> torch.Tensor:
         """Entropy ``[...]`` in nats."""
         return -(self.probs * self.log_probs).sum(-1)
+
+
+class _OneHotStraightThroughFn(torch.autograd.Function):
+    """``one_hot(index) + probs − sg(probs)`` in one op: the forward value is exactly the one-hot
+    vector and the gradient passes to ``probs`` unchanged."""
+
+    @staticmethod
+    def forward(ctx, probs: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+        return torch.zeros_like(probs).scatter_(-1, index.unsqueeze(-1), 1.0)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        return grad, None
 
 
 def categorical_kl(lhs_logits: torch.Tensor, rhs_logits: torch.Tensor) -> torch.Tensor:

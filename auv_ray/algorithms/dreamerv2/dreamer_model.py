@@ -55,7 +55,7 @@ from auv_ray.algorithms.dreamerv2 import losses as L
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, resolve_model_size
-from auv_ray.algorithms.dreamerv2.networks.heads import Actor, ScalarHead
+from auv_ray.algorithms.dreamerv2.networks.heads import Actor, ScalarHead, scalar_heads
 from auv_ray.algorithms.dreamerv2.world_model import WorldModel, frozen
 
 SINGLE_OBS_KEY = "obs"
@@ -321,15 +321,16 @@ class DreamerV2Model(nn.Module):
         )
         recon = L.reconstruction_losses(wm.decoder(features_B_L.flatten(0, 1)), inputs)
         reward_targets_B_L = L.transform_rewards(rewards_B_L, cfg.reward_transform)
-        reward_loss = L.reward_loss(wm.reward_head(features_B_L), reward_targets_B_L)
+        heads = [wm.reward_head] + ([wm.continue_head] if cfg.pred_continue else [])
+        head_outs = scalar_heads(heads, features_B_L)
+        reward_loss = L.reward_loss(head_outs[0], reward_targets_B_L)
         wm_loss = cfg.kl_scale * kl_loss + scales.get("reward", 1.0) * reward_loss
         for key, value in recon.items():
             wm_loss = wm_loss + scales.get(key, 1.0) * value
         metrics: dict[str, torch.Tensor] = {}
         if cfg.pred_continue:
-            continue_logits_B_L = wm.continue_head(features_B_L)
             cont_loss = L.continue_loss(
-                continue_logits_B_L, L.continue_targets(is_terminated_B_L, cfg.gamma)
+                head_outs[1], L.continue_targets(is_terminated_B_L, cfg.gamma)
             )
             wm_loss = wm_loss + scales.get("continue", 1.0) * cont_loss
             metrics["wm/continue_loss"] = cont_loss
@@ -390,16 +391,19 @@ class DreamerV2Model(nn.Module):
         with frozen(wm):
             traj = wm.imagine(start, policy, cfg.horizon, generator)
             features_N_H1 = traj["features"]
-            rewards_N_H1 = wm.reward_head(features_N_H1)
+            # Heads on the same features share one first-layer product (slow critic frozen too).
+            heads = [wm.reward_head, self.slow_critic]
+            heads += [wm.continue_head] if cfg.pred_continue else []
+            head_outs = scalar_heads(heads, features_N_H1)
+            rewards_N_H1, slow_values_N_H1 = head_outs[:2]
             # disc_0 is the real γ·(1 − terminated) of the start row, so the head starts at s_1.
             if cfg.pred_continue:
-                disc_N_H = torch.sigmoid(wm.continue_head(features_N_H1[:, 1:]))
+                disc_N_H = torch.sigmoid(head_outs[2][:, 1:])
             else:
                 disc_N_H = torch.full_like(rewards_N_H1[:, 1:], gamma)
         true_first_N = L.continue_targets(start_is_terminated_N, gamma)
         disc_N_H1 = torch.cat([true_first_N.unsqueeze(-1), disc_N_H], dim=-1)
         weights_N_H1 = L.imagination_weights(disc_N_H1).detach()
-        slow_values_N_H1 = self.slow_critic(features_N_H1)
         returns_N_H = L.lambda_returns(
             rewards_N_H1[:, :-1],
             slow_values_N_H1[:, :-1],

@@ -112,7 +112,8 @@ class DreamerV2TorchRLModule(TorchRLModule):
         obs, had_time_rank = self._squeeze_time(batch[Columns.OBS])
         is_first_B = torch.as_tensor(batch["is_first"]).reshape(-1).float()
         state = {k: v for k, v in batch[Columns.STATE_IN].items()}
-        with torch.no_grad():
+        # Inference mode (no autograd bookkeeping at all): acting never needs gradients.
+        with torch.inference_mode():
             actions, new_state = self.model.act(obs, state, is_first_B, explore=explore)
         if had_time_rank:
             actions = actions.unsqueeze(1)

@@ -216,22 +216,22 @@ class WorldModel(nn.Module):
             return self._imagine(start_state, policy, horizon, generator)
 
     def _imagine(self, start_state, policy: Policy, horizon: int, generator) -> dict:
+        # Each step's features are built once: the policy reads them (detached) and the stack of
+        # them is the trajectory's features; h and z are views of it.
         state = {"h": start_state["h"], "z": start_state["z"]}
-        hs, zs, actions, params = [state["h"]], [state["z"]], [], []
+        features, actions, params = [self.features(state)], [], []
         for _ in range(horizon):
-            action, policy_params = policy(self.features(state).detach())
+            action, policy_params = policy(features[-1].detach())
             state = self.rssm.img_step(state, action, sample=True, generator=generator)
-            hs.append(state["h"])
-            zs.append(state["z"])
+            features.append(self.features(state))
             actions.append(action)
             params.append(policy_params)
-        h = torch.stack(hs, dim=1)
-        z = torch.stack(zs, dim=1)
+        features_N_H1 = torch.stack(features, dim=1)
         actions = [torch.zeros_like(actions[0])] + actions
         return {
-            "h": h,
-            "z": z,
-            "features": self.rssm.features(h, z),
+            "h": features_N_H1[..., : self.rssm.deter],
+            "z": features_N_H1[..., self.rssm.deter :],
+            "features": features_N_H1,
             "actions": torch.stack(actions, dim=1),
             "policy_params": torch.stack(params, dim=1),
         }

@@ -4,11 +4,17 @@
   Normals) and continue (Bernoulli logits of γ·P(continue)).
 * :class:`Actor` — MLP → distribution parameters; :meth:`Actor.dist` builds the truncated-normal
   (Box) or straight-through one-hot (Discrete) distribution from them.
+* :func:`scalar_heads` — several :class:`ScalarHead` on the same features at once: their first
+  layers as one matrix product (the features are read once, and the gradient into them is one
+  product instead of one per head plus the sums).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
+import torch.nn.functional as F
 from torch import nn
 from torch.profiler import record_function
 
@@ -25,7 +31,35 @@ class ScalarHead(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         with record_function("dreamer/heads"):
-            return self.net(features).squeeze(-1)
+            return _rows(self.net, features).squeeze(-1)
+
+
+def _rows(net: nn.Module, x: torch.Tensor) -> torch.Tensor:
+    """``net`` applied to ``x`` ``[..., D]`` as one contiguous ``[rows, D]`` matrix (a linear layer
+    on a strided 3-D view would otherwise fall back to a batched product per row)."""
+    lead = x.shape[:-1]
+    out = net(x.reshape(-1, x.shape[-1]))
+    return out.reshape(*lead, out.shape[-1])
+
+
+def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[torch.Tensor]:
+    """``[head(features) for head in heads]`` with one matrix product for all first layers.
+
+    Same values to float rounding as the separate heads, and the same gradients into the
+    features and into every head's parameters (frozen heads get none).
+    """
+    firsts = [head.net.net[0] for head in heads]
+    if len(heads) < 2 or any(len(head.net.net) < 3 for head in heads):
+        return [head(features) for head in heads]
+    with record_function("dreamer/heads"):
+        lead = features.shape[:-1]
+        x = features.reshape(-1, features.shape[-1])
+        weight = torch.cat([layer.weight for layer in firsts])
+        bias = torch.cat([layer.bias for layer in firsts])
+        hidden = F.elu(F.linear(x, weight, bias)).split([f.out_features for f in firsts], -1)
+        return [
+            head.net.net[2:](part).reshape(lead) for head, part in zip(heads, hidden, strict=True)
+        ]
 
 
 class Actor(nn.Module):

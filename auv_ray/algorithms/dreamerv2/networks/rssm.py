@@ -23,8 +23,8 @@ from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 class LayerNormGRUCell(nn.Module):
     """DreamerV2's GRU cell: ``parts = LayerNorm(W·[x, h] + b)``; reset, cand, update = split(parts).
 
-    ``cand = tanh(σ(reset)·cand)``, ``update = σ(update − 1)``, ``h' = update·cand + (1 − update)·h``.
-    LayerNorm epsilon 1e-3 as Keras.
+    ``cand = tanh(σ(reset)·cand)``, ``update = σ(update − 1)``, ``h' = update·cand + (1 − update)·h``
+    (computed as one ``lerp(h, cand, update)``). LayerNorm epsilon 1e-3 as Keras.
     """
 
     def __init__(self, input_dim: int, deter: int, update_bias: float = -1.0):
@@ -39,7 +39,7 @@ class LayerNormGRUCell(nn.Module):
         reset, cand, update = parts.split(self.deter, dim=-1)
         cand = torch.tanh(torch.sigmoid(reset) * cand)
         update = torch.sigmoid(update + self.update_bias)
-        return update * cand + (1.0 - update) * h
+        return torch.lerp(h, cand, update)
 
 
 class RSSM(nn.Module):
@@ -151,13 +151,19 @@ class RSSM(nn.Module):
         w_obs_h = w_obs_out[:, : self.deter]
         h, z = state["h"], state["z"]
         hs, zs, post_logits = [], [], []
+        # Per-step slices by unbind (one gradient stack, not a zero-filled [B, L, ...] per step);
+        # the reset multiply only at steps where some row starts (×1 changes nothing).
+        resets = is_first_B_L.detach().bool().any(0).tolist()
+        keeps, action_ins, embed_ins = (
+            x.unbind(1) for x in (keep_B_L, action_in_B_L, embed_in_B_L)
+        )
         for t in range(length):
-            keep = keep_B_L[:, t]
-            h = h * keep
-            z = z * keep
-            x = F.elu(F.linear(z, w_img_z) + action_in_B_L[:, t])
+            if resets[t]:
+                h = h * keeps[t]
+                z = z * keeps[t]
+            x = F.elu(F.linear(z, w_img_z) + action_ins[t])
             h = self.gru(x, h)
-            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_in_B_L[:, t]))
+            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t]))
             z = self.sample_latent(logits, sample, generator)
             hs.append(h)
             zs.append(z)
