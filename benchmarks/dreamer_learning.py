@@ -60,14 +60,17 @@ TASKS = {
     "path_following": {
         "env": PATH_FOLLOWING,
         "env_config": DENSE_ONLY,
+        # The settings of tune_configs/path_following.yaml (benchmarks/dreamer_ablation.py):
+        # 300-step training episodes (evaluation keeps 2000), entropy 3e-3, γ 0.99, prefill 3000.
+        "train_env_config": {"max_episode_steps": 300},
         "training": {
             "reward_transform": "tanh",
-            "actor_entropy": 1e-4,
+            "actor_entropy": 3e-3,
             "world_model_lr": 3e-4,
             "actor_lr": 8e-5,
             "critic_lr": 8e-5,
-            "gamma": 0.995,
-            "prefill_steps": 5000,
+            "gamma": 0.99,
+            "prefill_steps": 3000,
         },
         "target": ("eval_success_rate", 0.9),
     },
@@ -102,7 +105,9 @@ def build_config(task: dict, args) -> DreamerV2Config:
     }
     return (
         DreamerV2Config()
-        .environment(task["env"], env_config=task["env_config"])
+        .environment(
+            task["env"], env_config={**task["env_config"], **task.get("train_env_config", {})}
+        )
         .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=10)
         .training(**training)
         .reporting(min_sample_timesteps_per_iteration=args.eval_every)
