@@ -171,18 +171,15 @@ def run(
         raise ValueError(
             f"context, horizon and episodes must be >= 1, got {context}, {horizon}, {episodes}"
         )
-    import gymnasium as gym
-    import torch
-
     from auv_ray.envs.navigation import DENSE_FEATURE_NAMES
-    from auv_ray.experiments.environments import split_env_config
+    from auv_ray.experiments.environments import make_experiment_env
+    from auv_ray.experiments.threads import limit_torch_threads
 
-    torch.set_num_threads(1)
+    limit_torch_threads()
     checkpoint = dreamer_checkpoint(checkpoint_path)
     model = load_world_model(checkpoint.module_path)
     env_id = env_id or checkpoint.env_id
-    env_config, _ = split_env_config(checkpoint.env_config)
-    env = gym.make(env_id, config=env_config)
+    env = make_experiment_env(env_id, checkpoint.env_config, inject_faults=False)
     out = Path(out_dir)
     all_errors = []
     try:

@@ -148,6 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: list[str]) -> int:
     """Start or join Ray, run every experiment of ``plan``, report; returns the exit code."""
+    from auv_ray.evaluation.sweep_evaluation import evaluate_experiment
     from auv_ray.experiments import cluster, runner
     from auv_ray.experiments.tracking import prepare_wandb_environment
 
@@ -177,7 +178,7 @@ def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: 
             if outcome.interrupted:
                 interrupted = True
                 break
-            for report in runner.evaluate_experiment(plan, exp):
+            for report in evaluate_experiment(plan, exp):
                 print(f"evaluation report: {report / 'summary.md'}")
     except (SweepConfigError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)

@@ -30,11 +30,11 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import ray  # noqa: E402
-import torch  # noqa: E402
 from ray.rllib.core import DEFAULT_MODULE_ID  # noqa: E402
 from ray.tune import register_env  # noqa: E402
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
+from auv_ray.experiments.threads import limit_torch_threads  # noqa: E402
 
 PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
 DENSE_ONLY = {"observation": {"image": False}}
@@ -182,7 +182,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    torch.set_num_threads(1)
+    limit_torch_threads()
 
     task = TASKS[args.task]
     args.out.mkdir(parents=True, exist_ok=True)

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from auv_ray.experiments.sweeps import SCORE_ATTRIBUTE
+
 MODULE_SUBDIR = Path("learner_group") / "learner" / "rl_module" / "default_policy"
-SCORE_KEY = "success_rate"
 _MAX_SEARCH_DEPTH = 3
 
 
@@ -74,7 +75,7 @@ def _checkpoint_scores(trial_dir: Path) -> dict[str, float]:
             continue
         name = row.get("checkpoint_dir_name")
         if name:
-            value = row.get(SCORE_KEY)
+            value = row.get(SCORE_ATTRIBUTE)
             scores[name] = float(value) if isinstance(value, int | float) else math.nan
     return scores
 

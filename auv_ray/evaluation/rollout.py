@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_ray.experiments.episode_metrics import EpisodeOutcome, EpisodeTally
+from auv_ray.envs.episode_metrics import EpisodeOutcome, EpisodeTally
 
 
 @dataclass
@@ -50,12 +50,12 @@ def _scene_of(env) -> Any:
 
 def run_job(job: EpisodeJob) -> list[EpisodeRecord]:
     """Run ``job``'s episodes in this process."""
-    import torch
 
     from auv_ray.evaluation.policy import ModulePolicy
     from auv_ray.experiments.environments import make_experiment_env
+    from auv_ray.experiments.threads import limit_torch_threads
 
-    torch.set_num_threads(1)
+    limit_torch_threads()
     env = make_experiment_env(job.env_id, job.env_config, inject_faults=False)
     policy = ModulePolicy.from_checkpoint(job.module_path, env.action_space)
     records = []

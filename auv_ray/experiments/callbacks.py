@@ -17,13 +17,13 @@ the trial ran on.
 from __future__ import annotations
 
 import math
-import os
 from collections import deque
 from typing import Any
 
 from ray.rllib.callbacks.callbacks import RLlibCallback
 
-from auv_ray.experiments.episode_metrics import EpisodeOutcome, EpisodeTally
+from auv_ray.envs.episode_metrics import EpisodeOutcome, EpisodeTally
+from auv_ray.experiments.threads import limit_torch_threads
 
 _TALLY_KEY = "auv_ray_tally"
 ENV_RUNNER_RESULTS = "env_runners"
@@ -37,14 +37,6 @@ EPISODE_METRICS = {
 }
 CARRIED_METRICS = ("success_rate", "collision_rate", "episode_return_mean")
 RECENT_EPISODES = 100
-TORCH_THREADS_ENV = "AUV_RAY_TORCH_THREADS"
-
-
-def limit_torch_threads() -> None:
-    """One intra-op thread (or ``$AUV_RAY_TORCH_THREADS``): oversubscribing costs 20x on 2 cores."""
-    import torch
-
-    torch.set_num_threads(int(os.environ.get(TORCH_THREADS_ENV, "1")))
 
 
 def episode_metric_values(outcome: EpisodeOutcome) -> dict[str, float]:

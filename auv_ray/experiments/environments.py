@@ -1,10 +1,14 @@
-"""The env creator the sweeps train on: an auv_ray env (or any Gymnasium id), plus optional
-fault injection.
+"""Building an env from an id and an env config: the one place every layer gets its envs from.
 
-``register_experiment_env(env_id)`` registers ``env_id`` with RLlib (``ray.tune.register_env``)
-under the same name (``env_registration.register_rllib_envs`` does so for every auv_ray id). The
-creator strips the experiment-only option ``fault_injection`` from the env config and wraps the
-env when the option is present.
+``create_env(id, config)`` builds an :class:`AUVEnv` from RLlib's env config (an ``EnvContext``,
+a dict subclass): its keys are the env's config keys (``auv_ray.envs.config.default_config()``),
+plus an optional ``render_mode``. ``make_experiment_env`` adds what only experiments know: other
+Gymnasium ids (the config as keyword arguments) and the experiment-only option
+``fault_injection`` (``auv_ray.experiments.fault_injection``), stripped from the env config here
+and nowhere else. ``register_experiment_env(id)`` registers the creator with RLlib
+(``ray.tune.register_env``) under the same name; ``register_rllib_envs`` does so for every
+auv_ray id. Creators seed nothing (RLlib seeds each env through ``reset(seed=...)``), and
+registering does not start Ray.
 """
 
 from __future__ import annotations
@@ -15,12 +19,31 @@ from typing import Any
 import gymnasium as gym
 
 from auv_ray.envs import ENV_IDS
-from auv_ray.experiments.env_registration import create_env
+from auv_ray.envs.auv_env import AUVEnv
 from auv_ray.experiments.fault_injection import (
     FAULT_INJECTION_KEY,
     FaultInjectionWrapper,
     validate_fault_config,
 )
+
+
+def create_env(env_id: str, env_config: Mapping[str, Any] | None = None) -> AUVEnv:
+    """Build the env registered as ``env_id`` from an RLlib env config (or a plain dict).
+
+    Raises:
+        KeyError: for an unknown ``env_id`` (the message lists the ids) or an unknown config key.
+        ValueError: for a config value out of range (the message names the key).
+    """
+    if env_id not in ENV_IDS:
+        raise KeyError(f"unknown auv_ray env id {env_id!r}; registered ids: {registered_env_ids()}")
+    config = dict(env_config or {})
+    render_mode = config.pop("render_mode", None)
+    return AUVEnv(scenario=ENV_IDS[env_id], config=config, render_mode=render_mode)
+
+
+def registered_env_ids() -> list[str]:
+    """Every env id this package registers with Gymnasium and (``register_rllib_envs``) RLlib."""
+    return sorted(ENV_IDS)
 
 
 def split_env_config(env_config: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any] | None]:
@@ -57,3 +80,14 @@ def register_experiment_env(env_id: str) -> str:
 
     register_env(env_id, experiment_env_creator(env_id))
     return env_id
+
+
+def register_rllib_envs() -> list[str]:
+    """``ray.tune.register_env(id, creator)`` for every auv_ray id; returns the ids.
+
+    The creator is the sweeps' own (:func:`experiment_env_creator`), so one name never maps to
+    two different creators.
+    """
+    for env_id in registered_env_ids():
+        register_experiment_env(env_id)
+    return registered_env_ids()

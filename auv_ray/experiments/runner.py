@@ -19,14 +19,18 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from auv_ray.experiments.sweeps import ExperimentPlan, SweepPlan, concurrent_trials
+from auv_ray.experiments.sweeps import (
+    SCORE_ATTRIBUTE,
+    ExperimentPlan,
+    SweepPlan,
+    concurrent_trials,
+)
 
 logger = logging.getLogger(__name__)
 
 # Algorithm name -> module with ``build_config(plan, seed=..., search_overrides=...)`` and
 # ``ALGORITHM_CLASS``; imported on first use (DreamerV2 imports are heavier than PPO's).
 ALGORITHM_MODULES = {"ppo": "auv_ray.experiments.ppo", "dreamerv2": "auv_ray.experiments.dreamer"}
-SCORE_ATTRIBUTE = "success_rate"
 REPORTER_METRICS = {
     "training_iteration": "iter",
     "num_env_steps_sampled_lifetime": "env steps",
@@ -36,8 +40,6 @@ REPORTER_METRICS = {
     "time_total_s": "time [s]",
 }
 REPORT_EVERY_S = 30
-# Final evaluations use seeds EVALUATION_SEED + i, far from the training seeds 0..N-1.
-EVALUATION_SEED = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -220,26 +222,6 @@ def run_experiment(
         num_finished=sum(1 for r in results if r.error is None and (r.metrics or {}).get("done")),
         num_errors=sum(1 for r in results if r.error is not None),
     )
-
-
-def evaluate_experiment(plan: SweepPlan, exp: ExperimentPlan) -> list[Path]:
-    """Evaluate every trial's best checkpoint (``evaluation_episodes`` seeded episodes each) into
-    ``<experiment>/evaluation/<trial>/``; returns the report folders. Trials that already have a
-    report (a resumed, finished sweep) are not evaluated again."""
-    from auv_ray.evaluation.checkpoints import find_checkpoints
-    from auv_ray.evaluation.evaluator import evaluate_checkpoint
-
-    if exp.evaluation_episodes == 0 or "://" in plan.storage_path:
-        return []
-    folder = Path(experiment_path(plan, exp))
-    reports = []
-    for info in find_checkpoints(folder, trials="all"):
-        out = folder / "evaluation" / info.trial
-        if (out / "metrics.json").is_file():
-            continue
-        evaluate_checkpoint(info, out, episodes=exp.evaluation_episodes, seed=EVALUATION_SEED)
-        reports.append(out)
-    return reports
 
 
 def configure_tune_output() -> None:

@@ -42,6 +42,8 @@ SWEEP_DIR = Path(__file__).resolve().parents[2] / "tune_configs"
 BUDGETS = ("quick", "full")
 ALGORITHMS = ("dreamerv2", "ppo")
 
+# The training-result key checkpoints are ranked by (highest kept), written by the callbacks.
+SCORE_ATTRIBUTE = "success_rate"
 # Result keys a sweep may stop on (Tune stops a trial when any one is reached).
 STOP_KEYS = ("training_iteration", "time_total_s", "num_env_steps_sampled_lifetime")
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_ray.envs.dynamics import wrap_angle
 from auv_ray.interpret.env_probe import EnvProbe
 from auv_ray.interpret.recording import EpisodeRecorder, EpisodeRecording
 
@@ -34,10 +35,6 @@ MIN_COURSE_SPEED_MPS = 0.2  # below this the course is taken from the heading
 Driver = Callable[[np.ndarray, np.ndarray, np.ndarray, object, int], np.ndarray]
 
 
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def _course_rad(state: np.ndarray, velocity_ned_mps: np.ndarray) -> float:
     if math.hypot(velocity_ned_mps[0], velocity_ned_mps[1]) < MIN_COURSE_SPEED_MPS:
         return float(state[2])
@@ -46,7 +43,8 @@ def _course_rad(state: np.ndarray, velocity_ned_mps: np.ndarray) -> float:
 
 def steer_to(course_rad: float, desired_rad: float) -> np.ndarray:
     return np.array(
-        [1.0, np.clip(COURSE_GAIN * _wrap(desired_rad - course_rad), -1.0, 1.0)], dtype=np.float32
+        [1.0, np.clip(COURSE_GAIN * wrap_angle(desired_rad - course_rad), -1.0, 1.0)],
+        dtype=np.float32,
     )
 
 
@@ -128,16 +126,14 @@ def make_driver(name: str, env) -> Driver:
 
 def make_recordings(out_dir: str | Path, reward_preset: str | None = None) -> list[Path]:
     """Drive every entry of :data:`SHIPPED_RECORDINGS` and save it under ``out_dir``."""
-    import gymnasium as gym
-
-    import auv_ray.envs  # noqa: F401  (registers the ids)
+    from auv_ray.experiments.environments import create_env
 
     config: dict = {"observation": {"image": False}}  # the reward does not depend on the image
     if reward_preset is not None:
         config["reward"] = {"preset": reward_preset}
     written = []
     for file_name, env_id, driver_name, seed in SHIPPED_RECORDINGS:
-        env = gym.make(env_id, config=config)
+        env = create_env(env_id, config)
         recording = drive_episode(
             env, make_driver(driver_name, env), seed, f"scripted:{driver_name}"
         )

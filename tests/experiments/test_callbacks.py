@@ -6,8 +6,8 @@ import math
 
 import pytest
 
+from auv_ray.envs.episode_metrics import EpisodeTally
 from auv_ray.experiments.callbacks import EnvMetricsCallback, RecentEpisodeMeans
-from auv_ray.experiments.episode_metrics import EpisodeTally
 
 
 class FakeEpisode:

@@ -8,7 +8,7 @@ import pytest
 
 from auv_ray.envs import ENV_IDS
 from auv_ray.envs.auv_env import AUVEnv
-from auv_ray.experiments.env_registration import (
+from auv_ray.experiments.environments import (
     create_env,
     register_rllib_envs,
     registered_env_ids,
