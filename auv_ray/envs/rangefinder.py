@@ -31,9 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auv_ray.envs.dynamics import WIDTH_M
 from auv_ray.envs.scene import Scene
 
-COLLISION_DISTANCE_M = 1.255  # own vessel width [m]: a ray closer than this is a collision
+COLLISION_DISTANCE_M = WIDTH_M  # own vessel width [m]: a ray closer than this is a collision
 CONTACT_TOLERANCE_M = 1e-9  # a sensor this close outside a circle counts as touching it [m]
 
 

@@ -1,9 +1,9 @@
 """95 % confidence intervals for evaluation metrics.
 
-Rates (success, collision) use the Wilson score interval, which stays inside [0, 1] and is
-sensible at 0 % and 100 %. Means (progress, cross-track error, length, return) use Student's t
-interval ``mean ± t(0.975, n−1)·s/√n``; with fewer than two values the interval is undefined
-(NaN bounds).
+Rates (success, collision) use the Wilson score interval (``scipy.stats.binomtest``), which
+stays inside [0, 1] and is sensible at 0 % and 100 %. Means (progress, cross-track error, length,
+return) use Student's t interval ``mean ± t(0.975, n−1)·s/√n`` (``scipy.stats.t.interval``); with
+fewer than two values the interval is undefined (NaN bounds).
 """
 
 from __future__ import annotations
@@ -34,14 +34,10 @@ def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> E
         raise ValueError(f"need 0 <= successes <= n, got successes={successes}, n={n}")
     if n == 0:
         return Estimate(math.nan, math.nan, math.nan, 0, "wilson")
-    z = stats.norm.ppf(0.5 + confidence / 2)
-    p = successes / n
-    denominator = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denominator
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact at the ends: no rounding
-    high = 1.0 if successes == n else min(1.0, centre + half)
-    return Estimate(p, float(low), float(high), n, "wilson")
+    interval = stats.binomtest(successes, n).proportion_ci(confidence, method="wilson")
+    low = 0.0 if successes == 0 else max(0.0, interval.low)  # exact at the ends: no rounding
+    high = 1.0 if successes == n else min(1.0, interval.high)
+    return Estimate(successes / n, float(low), float(high), n, "wilson")
 
 
 def rate_estimate(flags: Sequence[bool], confidence: float = CONFIDENCE) -> Estimate:
@@ -59,5 +55,7 @@ def mean_estimate(values: Sequence[float], confidence: float = CONFIDENCE) -> Es
     if n < 2:
         return Estimate(mean, math.nan, math.nan, n, "student-t")
     sd = math.sqrt(sum((v - mean) ** 2 for v in finite) / (n - 1))
-    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n)
-    return Estimate(mean, mean - half, mean + half, n, "student-t")
+    if sd == 0.0:  # scipy needs a positive scale; every value equal: a zero-width interval
+        return Estimate(mean, mean, mean, n, "student-t")
+    low, high = stats.t.interval(confidence, n - 1, loc=mean, scale=sd / math.sqrt(n))
+    return Estimate(mean, float(low), float(high), n, "student-t")

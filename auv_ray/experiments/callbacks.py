@@ -21,12 +21,12 @@ from collections import deque
 from typing import Any
 
 from ray.rllib.callbacks.callbacks import RLlibCallback
+from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS
 
 from auv_ray.envs.episode_metrics import EpisodeOutcome, EpisodeTally
 from auv_ray.experiments.threads import limit_torch_threads
 
 _TALLY_KEY = "auv_ray_tally"
-ENV_RUNNER_RESULTS = "env_runners"
 # Episode metric name -> how to read it from an outcome.
 EPISODE_METRICS = {
     "success_rate": lambda o: float(o.success),
