@@ -38,7 +38,7 @@ run: $(STAMP)
 	$(BIN)/python -m auv_ray.tune --sweep seeds --budget quick
 
 ## Style: the formatter's verdict, then the linter (line length 100, complexity <= 12).
-LINT_PATHS := auv_ray tests benchmarks scripts docker
+LINT_PATHS := auv_ray tests benchmarks scripts docker setup.py
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff format --check $(LINT_PATHS)

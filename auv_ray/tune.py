@@ -46,8 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--sweep",
         required=True,
-        help=f"sweep name in tune_configs/ ({', '.join(available_sweeps())}) "
-        "or a path to a YAML file",
+        help=f"sweep name, looked up in ./tune_configs/ then in the installed sweeps "
+        f"({', '.join(available_sweeps())}), or a path to a YAML file",
     )
     parser.add_argument(
         "--budget",

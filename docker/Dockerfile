@@ -55,7 +55,7 @@ RUN set -eu; \
     esac
 
 # The project, editable so that the sweep files in tune_configs/ sit next to the package.
-COPY --chown=ray:users pyproject.toml README.md ./
+COPY --chown=ray:users pyproject.toml setup.py README.md ./
 COPY --chown=ray:users auv_ray ./auv_ray
 COPY --chown=ray:users tune_configs ./tune_configs
 RUN pip install --constraint /home/ray/ray-constraints.txt --editable . \

@@ -1,6 +1,11 @@
 """Sweep files: load a ``tune_configs/<name>.yaml``, validate it, and resolve a budget plus
 command-line overrides into explicit experiments and trials.
 
+A sweep name is looked up in ``./tune_configs/`` (the working directory's, where users edit
+their own) and then in the copy installed with the package (``auv_ray/tune_configs/`` in a wheel;
+the checkout's ``tune_configs/`` in a source tree); a name ending in ``.yaml`` is a path to a
+file anywhere.
+
 A sweep file is plain YAML (see ``tune_configs/seeds.yaml`` for a commented example)::
 
     description: one line
@@ -38,7 +43,18 @@ from typing import Any
 
 import yaml
 
-SWEEP_DIR = Path(__file__).resolve().parents[2] / "tune_configs"
+LOCAL_SWEEP_DIR = Path("tune_configs")  # relative to the working directory
+
+
+def _installed_sweep_dir() -> Path:
+    """The sweep files that come with the package: in a wheel install ``auv_ray/tune_configs``
+    (see setup.py), in a source checkout the top-level ``tune_configs/`` beside the package."""
+    package = Path(__file__).resolve().parents[1]
+    installed = package / "tune_configs"
+    return installed if installed.is_dir() else package.parent / "tune_configs"
+
+
+SWEEP_DIR = _installed_sweep_dir()
 BUDGETS = ("quick", "full")
 ALGORITHMS = ("dreamerv2", "ppo")
 
@@ -138,21 +154,41 @@ class SweepPlan:
         return sum(len(e.trials()) for e in self.experiments)
 
 
-def available_sweeps(sweep_dir: Path = SWEEP_DIR) -> list[str]:
-    """Names of the sweep files in ``sweep_dir`` (file stem = sweep name)."""
-    return sorted(p.stem for p in sweep_dir.glob("*.yaml"))
+def sweep_dirs(sweep_dir: Path | None = None) -> list[Path]:
+    """Where sweep names are looked up, first match wins: ``sweep_dir`` alone when given, else
+    ``./tune_configs`` then the installed copy."""
+    if sweep_dir is not None:
+        return [Path(sweep_dir)]
+    local = LOCAL_SWEEP_DIR.resolve()
+    return [local, SWEEP_DIR] if local != SWEEP_DIR else [SWEEP_DIR]
 
 
-def load_sweep_file(name: str, sweep_dir: Path = SWEEP_DIR) -> dict[str, Any]:
-    """Read the raw YAML of sweep ``name`` (a name in ``sweep_dir`` or a path to a file)."""
+def available_sweeps(sweep_dir: Path | None = None) -> list[str]:
+    """Names of the sweep files that can be named (file stem = sweep name)."""
+    return sorted({p.stem for d in sweep_dirs(sweep_dir) for p in d.glob("*.yaml")})
+
+
+def find_sweep_file(name: str, sweep_dir: Path | None = None) -> Path:
+    """The file of sweep ``name``: a path when it ends in .yaml/.yml, else the first
+    ``<dir>/<name>.yaml`` of :func:`sweep_dirs`."""
     path = Path(name)
-    if path.suffix not in (".yaml", ".yml"):
-        path = sweep_dir / f"{name}.yaml"
-    if not path.is_file():
-        raise SweepConfigError(
-            f"unknown sweep '{name}': allowed are {', '.join(available_sweeps(sweep_dir))} "
-            f"or a path to a .yaml file"
-        )
+    if path.suffix in (".yaml", ".yml"):
+        candidates = [path]
+    else:
+        candidates = [d / f"{name}.yaml" for d in sweep_dirs(sweep_dir)]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    where = " or ".join(str(d) for d in sweep_dirs(sweep_dir))
+    raise SweepConfigError(
+        f"unknown sweep '{name}': allowed are {', '.join(available_sweeps(sweep_dir))} "
+        f"(from {where}) or a path to a .yaml file"
+    )
+
+
+def load_sweep_file(name: str, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """Read the raw YAML of sweep ``name`` (a name, see :func:`find_sweep_file`, or a path)."""
+    path = find_sweep_file(name, sweep_dir)
     try:
         with path.open() as f:
             raw = yaml.safe_load(f)
@@ -259,7 +295,7 @@ def resolve_sweep(
     num_env_runners: int | None = None,
     max_concurrent_trials: int | None = None,
     storage_path: str | Path | None = None,
-    sweep_dir: Path = SWEEP_DIR,
+    sweep_dir: Path | None = None,
 ) -> SweepPlan:
     """Resolve sweep ``name`` at ``budget`` with command-line overrides into a :class:`SweepPlan`.
 
