@@ -16,6 +16,7 @@ Usage::
     python benchmarks/dreamer_ablation.py --out results/ablation --parallel 2          # all arms
     python benchmarks/dreamer_ablation.py --out results/ablation --arms current probe  # some
     python benchmarks/dreamer_ablation.py --out results/ablation --resume              # skip done
+    python benchmarks/dreamer_ablation.py --prefill-stats                                # data
     python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
         --results-dir benchmarks/results/dreamer_ablation                              # table + PNG
 
@@ -280,6 +281,35 @@ def run_arm(arm: Arm, seed: int, args) -> None:
         ray.shutdown()
 
 
+def prefill_statistics(replicates: int = 10) -> None:
+    """What random prefill data holds: episodes started and the share of states facing the
+    path, for the shipped prefill (5000 steps, 2000-step episodes) and the fix (3000, 300)."""
+    for steps, max_episode_steps in ((5000, 2000), (3000, 300)):
+        env = _make_env({**OBSERVATION, "max_episode_steps": max_episode_steps})
+        episodes, within_90, within_45 = [], [], []
+        for rep in range(replicates):
+            rng = np.random.default_rng(rep)
+            obs, _ = env.reset(seed=EVAL_SEED - 1000 * (rep + 1))  # never an evaluation seed
+            count, heading = 1, []
+            for _ in range(steps):
+                heading.append(abs(float(obs["dense"][HEADING_FEATURE])) * math.pi)
+                action = rng.uniform(-1.0, 1.0, 2).astype(np.float32)
+                obs, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    obs, _ = env.reset(seed=EVAL_SEED - 1000 * (rep + 1) + count)
+                    count += 1
+            heading_rad = np.asarray(heading)
+            episodes.append(count)
+            within_90.append(float(np.mean(heading_rad < LARGE_HEADING_RAD)))
+            within_45.append(float(np.mean(heading_rad < SMALL_HEADING_RAD)))
+        print(
+            f"prefill {steps} random steps, {max_episode_steps}-step episodes, {replicates} "
+            f"draws: {np.mean(episodes):.1f} episodes; |heading error| < 90°: "
+            f"{np.mean(within_90):.1%} of states (min {min(within_90):.1%}, max "
+            f"{max(within_90):.1%}); < 45°: {np.mean(within_45):.1%}"
+        )
+
+
 # ---------------------------------------------------------------------- driver
 def _launch(arm: str, seed: int, args) -> int:
     log = args.out / arm / f"seed{seed}" / "log.txt"
@@ -409,6 +439,7 @@ def main() -> None:
     parser.add_argument("--parallel", type=int, default=2, help="arms trained at once")
     parser.add_argument("--resume", action="store_true", help="skip arm-seeds already finished")
     parser.add_argument("--summarize", action="store_true")
+    parser.add_argument("--prefill-stats", action="store_true", help="what prefill data holds")
     parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
     parser.add_argument("--child", nargs=2, metavar=("ARM", "SEED"), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -418,6 +449,9 @@ def main() -> None:
         return
     if args.summarize:
         summarize(args)
+        return
+    if args.prefill_stats:
+        prefill_statistics()
         return
     jobs = [
         (arm, seed)
