@@ -11,7 +11,9 @@ export PYGAME_HIDE_SUPPORT_PROMPT ?= 1
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 export WANDB_MODE ?= disabled
-export RAY_AUTH_MODE ?= disabled
+# Token authentication for the local Ray as for clusters: ray.init() generates the token into
+# ~/.ray/auth_token on first use, no step needed; a cluster joined by --address needs its token.
+export RAY_AUTH_MODE ?= token
 export RAY_USAGE_STATS_ENABLED ?= 0
 
 .PHONY: venv test test-fast test-slow run lint benchmarks clean

@@ -3,6 +3,7 @@
 # docker/Dockerfile. Results go to S3, which every node reaches.
 #
 #   pip install "ray[default]==2.60.0" boto3   # on your laptop, once
+#   ray get-auth-token --generate   # once: the cluster's token, in ~/.ray/auth_token
 #   ray up docker/ray-cluster.aws.yaml
 #   ray exec docker/ray-cluster.aws.yaml --tmux \
 #     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
@@ -10,6 +11,12 @@
 #   ray attach docker/ray-cluster.aws.yaml --tmux   # the Tune progress table (Ctrl-b d detaches)
 #   ray dashboard docker/ray-cluster.aws.yaml        # http://127.0.0.1:8265
 #   ray down docker/ray-cluster.aws.yaml             # results stay in the bucket
+#
+# The cluster is locked: Ray token authentication is on (RAY_AUTH_MODE=token in the containers,
+# your ~/.ray/auth_token copied to every node), so the GCS, the dashboard and the Jobs API refuse
+# requests without the token; without it anyone who reaches the head could run code on every
+# node. The dashboard listens on the head's localhost only: open it with `ray dashboard <file>`
+# (an SSH port-forward) and paste the token (`ray get-auth-token`) when it asks.
 #
 # Resume an interrupted sweep: run the same `ray exec` command with --resume added.
 # Read results locally: `aws s3 sync s3://YOUR-BUCKET/auv_ray/results/seeds ./results/seeds`.
@@ -31,6 +38,7 @@ docker:
   pull_before_run: true
   run_options:
     - --ulimit nofile=65536:65536
+    - --env RAY_AUTH_MODE=token  # token authentication for every Ray process on the node
 
 provider:
   type: aws
@@ -81,7 +89,10 @@ available_node_types:
 
 head_node_type: ray.head.default
 
-file_mounts: {}
+# The cluster's token (create it once on your laptop: `ray get-auth-token --generate`), copied
+# to every node; RAY_AUTH_MODE=token in the container makes every Ray process require it.
+file_mounts:
+  /home/ray/.ray/auth_token: ~/.ray/auth_token
 cluster_synced_files: []
 file_mounts_sync_continuously: false
 rsync_exclude: []
@@ -98,7 +109,7 @@ head_start_ray_commands:
   - ray stop
   - >-
     ulimit -n 65536; ray start --head --port=6379 --object-manager-port=8076
-    --autoscaling-config=~/ray_bootstrap_config.yaml --dashboard-host=0.0.0.0 --num-cpus=0
+    --autoscaling-config=~/ray_bootstrap_config.yaml --num-cpus=0
 worker_start_ray_commands:
   - ray stop
   - ulimit -n 65536; ray start --address=$RAY_HEAD_IP:6379 --object-manager-port=8076

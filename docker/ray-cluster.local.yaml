@@ -8,12 +8,19 @@
 # and the shared directory mounted at /mnt/auv_ray.
 #
 #   pip install "ray[default]==2.60.0"   # on your laptop, once
+#   ray get-auth-token --generate   # once: the cluster's token, in ~/.ray/auth_token
 #   ray up docker/ray-cluster.local.yaml
 #   ray exec docker/ray-cluster.local.yaml --tmux \
 #     "python -m auv_ray.tune --sweep seeds --budget full --address auto \
 #        --storage-path /mnt/auv_ray/results/seeds"
 #   ray attach docker/ray-cluster.local.yaml --tmux   # watch the Tune progress table
 #   ray down docker/ray-cluster.local.yaml            # stops Ray; results stay in /mnt/auv_ray
+#
+# The cluster is locked: Ray token authentication is on (RAY_AUTH_MODE=token in the containers,
+# your ~/.ray/auth_token copied to every node), so the GCS, the dashboard and the Jobs API refuse
+# requests without the token; without it anyone who reaches the head could run code on every
+# node. The dashboard listens on the head's localhost only: open it with `ray dashboard <file>`
+# (an SSH port-forward) and paste the token (`ray get-auth-token`) when it asks.
 #
 # Resume an interrupted sweep: run the same `ray exec` command with --resume added.
 #
@@ -44,9 +51,13 @@ docker:
   pull_before_run: true
   run_options:
     - --ulimit nofile=65536:65536
+    - --env RAY_AUTH_MODE=token  # token authentication for every Ray process on the node
     - --volume /mnt/auv_ray:/mnt/auv_ray  # the shared results directory, same path everywhere
 
-file_mounts: {}
+# The cluster's token (create it once on your laptop: `ray get-auth-token --generate`), copied
+# to every node; RAY_AUTH_MODE=token in the container makes every Ray process require it.
+file_mounts:
+  /home/ray/.ray/auth_token: ~/.ray/auth_token
 cluster_synced_files: []
 file_mounts_sync_continuously: false
 rsync_exclude: []
@@ -68,7 +79,7 @@ head_start_ray_commands:
   - ray stop
   - >-
     ulimit -c unlimited; ray start --head --port=6379
-    --autoscaling-config=~/ray_bootstrap_config.yaml --dashboard-host=0.0.0.0 --num-cpus=0
+    --autoscaling-config=~/ray_bootstrap_config.yaml --num-cpus=0
 worker_start_ray_commands:
   - ray stop
   - ray start --address=$RAY_HEAD_IP:6379

@@ -24,7 +24,18 @@ DEFAULT_GCS_PORT = 6379
 
 
 class ClusterUnreachableError(ConnectionError):
-    """The Ray address given cannot be reached."""
+    """The Ray address given cannot be reached (or refuses this client)."""
+
+
+def _refused_for_token(error: BaseException) -> bool:
+    """Whether ``error`` (or an error it was raised from) is Ray's token-authentication refusal."""
+    from ray.exceptions import AuthenticationError
+
+    while error is not None:
+        if isinstance(error, AuthenticationError) or "InvalidAuthToken" in str(error):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
 
 
 def parse_address(address: str) -> tuple[str, int]:
@@ -72,7 +83,16 @@ def start_ray(address: str | None, *, num_cpus: int | None = None) -> dict[str, 
     if address and address != "auto":
         probe_address(address)
     if address:
-        ray.init(address=address, runtime_env=runtime_env, logging_level="WARNING")
+        try:
+            ray.init(address=address, runtime_env=runtime_env, logging_level="WARNING")
+        except (ConnectionError, RuntimeError) as error:
+            if not _refused_for_token(error):
+                raise
+            raise ClusterUnreachableError(
+                f"Ray cluster at '{address}' refused this client: it requires token "
+                "authentication; set RAY_AUTH_MODE=token and the cluster's token in "
+                "RAY_AUTH_TOKEN (or RAY_AUTH_TOKEN_PATH, default ~/.ray/auth_token)"
+            ) from None
     else:
         os.environ.pop("RAY_ADDRESS", None)
         ray.init(

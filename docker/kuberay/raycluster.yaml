@@ -1,10 +1,22 @@
-# A long-lived auv_ray cluster on Kubernetes (KubeRay operator >= 1.1, CRD apiVersion ray.io/v1),
+# A long-lived auv_ray cluster on Kubernetes (KubeRay operator >= 1.5.1, CRD apiVersion ray.io/v1),
 # plus a one-shot Job that submits the thesis-scale seed sweep to it.
 #
 #   kubectl apply -f docker/kuberay/raycluster.yaml
 #   kubectl logs -f job/auv-ray-submit-seeds          # the submission id
 #   kubectl port-forward svc/auv-ray-head-svc 8265:8265
+#   export RAY_AUTH_MODE=token
+#   export RAY_AUTH_TOKEN=$(kubectl get secret auv-ray -o jsonpath='{.data.auth_token}' | base64 -d)
 #   ray job logs --address http://127.0.0.1:8265 --follow auv-ray-seeds-full
+#
+# The cluster is locked: Ray token authentication is on (`authOptions`), so every request to the
+# GCS, the dashboard and the Jobs API needs the cluster's token; without it anyone who reaches the
+# head could run code on every node. KubeRay generates the token into the Secret named like the
+# cluster (`auv-ray`) and gives it to every Ray container. The head's service is ClusterIP only:
+# the dashboard is reachable inside the Kubernetes cluster and through `kubectl port-forward`,
+# never from outside. Operators older than 1.5.1 ignore `authOptions`; there, create the Secret
+# yourself (kubectl create secret generic auv-ray --from-literal=auth_token=$(openssl rand -hex 32))
+# and give every container below the environment variables RAY_AUTH_MODE=token and RAY_AUTH_TOKEN
+# (valueFrom.secretKeyRef: name auv-ray, key auth_token), as the submit Job at the end does.
 #
 # To run something else, delete the Job document below and submit by hand through the port-forward:
 #   ray job submit --address http://127.0.0.1:8265 -- \
@@ -44,11 +56,16 @@ metadata:
   name: auv-ray
 spec:
   rayVersion: "2.60.0"  # must equal the Ray version in the image (pyproject.toml pins it)
+  authOptions:
+    mode: token  # every Ray request needs the token in the Secret `auv-ray` (see the header)
   enableInTreeAutoscaling: true
   headGroupSpec:
+    serviceType: ClusterIP  # no LoadBalancer / NodePort: reach the dashboard by port-forward
     rayStartParams:
       # No trial actors on the head: it runs the Tune driver, the GCS and the dashboard/job server.
       num-cpus: "0"
+      # Inside the pod on all interfaces so that the operator and the submit Job reach it through
+      # the ClusterIP service; token authentication guards every request.
       dashboard-host: "0.0.0.0"
     template:
       spec:
@@ -134,6 +151,14 @@ spec:
           env:
             - name: RAY_DASHBOARD_ADDRESS
               value: http://auv-ray-head-svc:8265
+            # The cluster's token, from the Secret KubeRay creates for `authOptions`.
+            - name: RAY_AUTH_MODE
+              value: token
+            - name: RAY_AUTH_TOKEN
+              valueFrom:
+                secretKeyRef:
+                  name: auv-ray
+                  key: auth_token
           command:
             - bash
             - -c

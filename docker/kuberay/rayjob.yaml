@@ -1,4 +1,4 @@
-# The thesis-scale seed sweep as one KubeRay RayJob (operator >= 1.1, CRD apiVersion ray.io/v1):
+# The thesis-scale seed sweep as one KubeRay RayJob (operator >= 1.5.1, CRD apiVersion ray.io/v1):
 # KubeRay creates a cluster, runs the entrypoint on its head, and deletes the cluster when the
 # sweep ends. The results stay on the shared volume.
 #
@@ -11,6 +11,14 @@
 # still up (ttlSecondsAfterFinished), e.g.
 #   kubectl cp <head-pod>:/mnt/auv_ray/results/seeds ./results/seeds
 # or from any other pod that mounts the claim.
+#
+# The cluster is locked: Ray token authentication is on (`authOptions`); KubeRay generates the
+# token into a Secret named like the RayJob's cluster and gives it to every Ray container and the
+# submitter. The head's service is ClusterIP only. To open the dashboard:
+#   CLUSTER=$(kubectl get rayjob auv-ray-seeds-full -o jsonpath='{.status.rayClusterName}')
+#   kubectl get secret "$CLUSTER" -o jsonpath='{.data.auth_token}' | base64 -d   # the token
+#   kubectl port-forward "svc/$CLUSTER-head-svc" 8265:8265      # http://127.0.0.1:8265
+# Operators older than 1.5.1 ignore `authOptions`: see raycluster.yaml for the manual Secret.
 #
 # Resume an interrupted sweep: delete the RayJob, add --resume to the entrypoint, apply again;
 # finished trials are not rerun and unfinished ones continue from their last checkpoint.
@@ -49,10 +57,15 @@ spec:
           image: REGISTRY/auv_ray:0.1.0-cpu  # CHANGE: your pushed image (CPU build is enough)
   rayClusterSpec:
     rayVersion: "2.60.0"  # must equal the Ray version in the image (pyproject.toml pins it)
+    authOptions:
+      mode: token  # every Ray request needs the cluster's token (see the header)
     enableInTreeAutoscaling: true
     headGroupSpec:
+      serviceType: ClusterIP  # no LoadBalancer / NodePort: reach the dashboard by port-forward
       rayStartParams:
         num-cpus: "0"  # the head runs the Tune driver only; trials go to the GPU workers
+        # All interfaces inside the pod, so that the operator and the submitter reach the job
+        # server through the ClusterIP service; token authentication guards every request.
         dashboard-host: "0.0.0.0"
       template:
         spec:

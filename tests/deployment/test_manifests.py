@@ -374,6 +374,42 @@ def test_kuberay_sweep_is_a_valid_cli_call_writing_to_the_volume_every_pod_mount
                     )
 
 
+def _secret_env(container: dict) -> dict[str, dict | str]:
+    return {e["name"]: e.get("value", e.get("valueFrom")) for e in container.get("env", [])}
+
+
+@pytest.mark.parametrize("path", KUBERAY_FILES, ids=lambda p: p.name)
+def test_kuberay_cluster_is_token_authenticated_and_not_exposed(path):
+    docs = _documents(path)
+    ray_docs = [d for d in docs if d["kind"] in ("RayCluster", "RayJob")]
+    for doc in ray_docs:
+        for spec in _cluster_specs(doc):
+            assert spec.get("authOptions", {}).get("mode") == "token", (
+                f"{path.name}: {doc['kind']} without authOptions.mode: token"
+            )
+            head = spec["headGroupSpec"]
+            assert head.get("serviceType", "ClusterIP") == "ClusterIP", "the head is exposed"
+            assert not head.get("enableIngress", False), "the dashboard is exposed by an Ingress"
+    exposed = [
+        d
+        for d in docs
+        if d["kind"] == "Ingress"
+        or (d["kind"] == "Service" and d["spec"].get("type") in ("LoadBalancer", "NodePort"))
+    ]
+    assert not exposed, f"{path.name} exposes the cluster: {exposed}"
+    clusters = {d["metadata"]["name"] for d in docs if d["kind"] == "RayCluster"}
+    for doc in docs:
+        if doc["kind"] != "Job":
+            continue
+        for container in doc["spec"]["template"]["spec"]["containers"]:
+            env = _secret_env(container)
+            assert env.get("RAY_AUTH_MODE") == "token", f"{container['name']} sends no token"
+            secret = env["RAY_AUTH_TOKEN"]["secretKeyRef"]
+            assert secret["key"] == "auth_token" and secret["name"] in clusters, (
+                f"{container['name']} reads the token from {secret}, not the cluster's Secret"
+            )
+
+
 # --------------------------------------------------------------------------------------------
 # `ray up` cluster files
 
@@ -422,3 +458,17 @@ def test_ray_up_sweep_is_a_valid_cli_call_writing_to_storage_every_node_reaches(
             host == container and (storage == container or storage.startswith(container + "/"))
             for host, container in bind_mounts
         ), f"{storage} is not on a directory bind-mounted at the same path on every host"
+
+
+@pytest.mark.parametrize("path", RAY_UP_FILES, ids=lambda p: p.name)
+def test_ray_up_cluster_is_token_authenticated_with_a_local_dashboard(path):
+    config = yaml.safe_load(path.read_text())
+    assert "--env RAY_AUTH_MODE=token" in config["docker"]["run_options"]
+    mounts = config["file_mounts"]
+    assert any(
+        remote.endswith("/.ray/auth_token") and local == "~/.ray/auth_token"
+        for remote, local in mounts.items()
+    ), f"{path.name} does not copy the token to the nodes: {mounts}"
+    starts = " ".join(config["head_start_ray_commands"] + config["worker_start_ray_commands"])
+    assert "dashboard-host" not in starts, "the dashboard must stay on the head's localhost"
+    assert "ray get-auth-token --generate" in path.read_text()

@@ -2,8 +2,9 @@
 
 The head and a worker node are separate `ray start --block` processes, each with one CPU and its
 own temp dir, so two trials can only run at once if one of them goes to the worker node. The
-sweep driver joins with `--address`, as on a real cluster, and writes to a storage path both
-nodes reach. Everything started here runs in its own process group and is stopped by PID (never
+cluster is token-authenticated, as the deployment files make every cluster: the sweep driver
+joins with `--address` and the token, as on a real cluster, and writes to a storage path both
+nodes reach; a client without the token is refused. Everything started here runs in its own process group and is stopped by PID (never
 `ray stop`, which would kill every Ray instance on the machine).
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shlex
 import shutil
 import signal
@@ -37,6 +39,7 @@ NODE_START_TIMEOUT_S = 90.0
 SWEEP_TIMEOUT_S = 480.0  # a failsafe: the sweep takes ~1-1.5 min on 2 idle cores, more when shared
 WORKER_RESOURCE = "worker_node"
 JOB_ALGORITHM = "ppo"  # the job run repeats one algorithm of the sweep, to stay in time
+CLUSTER_TOKEN = secrets.token_hex(32)  # what `ray get-auth-token --generate` writes
 
 
 def _free_port() -> int:
@@ -60,10 +63,12 @@ def _child_env() -> dict[str, str]:
         SDL_AUDIODRIVER="dummy",
         PYGAME_HIDE_SUPPORT_PROMPT="1",
         WANDB_MODE="disabled",
-        RAY_AUTH_MODE="disabled",
+        RAY_AUTH_MODE="token",
+        RAY_AUTH_TOKEN=CLUSTER_TOKEN,
         RAY_USAGE_STATS_ENABLED="0",
     )
     env.pop("RAY_ADDRESS", None)
+    env.pop("RAY_AUTH_TOKEN_PATH", None)
     return env
 
 
@@ -364,3 +369,45 @@ def test_sweep_submitted_as_a_ray_job_runs_on_both_nodes(two_node_cluster):
     print(f"\nsmoke sweep as a Ray job: {wall_s:.1f} s wall; {placements}")
     assert set(placements.values()) == {"head", "worker"}, placements
     _assert_sweep_complete(storage, algorithms=[JOB_ALGORITHM])
+
+
+def _refused_sweep(cluster: TwoNodeCluster, name: str, **env_changes: str | None):
+    """Start the sweep CLI against the cluster with a changed environment; returns the process."""
+    env = _child_env()
+    env["HOME"] = str(cluster.root / name)  # no ~/.ray/auth_token to fall back on
+    env["RAY_gcs_rpc_server_reconnect_timeout_s"] = "3"  # give up on a refusal sooner
+    for key, value in env_changes.items():
+        if value is None:
+            env.pop(key, None)
+        else:
+            env[key] = value
+    command = [sys.executable, "-m", "auv_ray.tune", "--sweep", SWEEP, "--algo", JOB_ALGORITHM]
+    command += ["--address", cluster.address, "--storage-path", str(cluster.root / name / "r")]
+    return subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO_ROOT
+    )
+
+
+def test_clients_without_the_cluster_token_are_refused_in_one_line(two_node_cluster):
+    no_token = _refused_sweep(
+        two_node_cluster, "no_token", RAY_AUTH_MODE="disabled", RAY_AUTH_TOKEN=None
+    )
+    wrong_token = _refused_sweep(two_node_cluster, "wrong_token", RAY_AUTH_TOKEN="0" * 64)
+    for process in (no_token, wrong_token):
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == 2, err[-2000:]
+        last = err.strip().splitlines()[-1]
+        assert last.startswith(f"error: Ray cluster at '{two_node_cluster.address}' refused"), last
+        assert "RAY_AUTH_TOKEN" in last
+    assert not list(two_node_cluster.root.glob("*_token/r/*")), "a refused sweep wrote results"
+    if two_node_cluster.job_server_url:  # the dashboard / Jobs API asks for the token too
+        import urllib.error
+        import urllib.request
+
+        url = f"{two_node_cluster.job_server_url}/api/jobs/"
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(url, timeout=10)
+        assert refused.value.code in (401, 403)
+        request = urllib.request.Request(url, headers={"Authorization": f"Bearer {CLUSTER_TOKEN}"})
+        with urllib.request.urlopen(request, timeout=10) as answer:
+            assert answer.status == 200

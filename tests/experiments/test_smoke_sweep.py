@@ -28,7 +28,7 @@ ENV = {
     "SDL_AUDIODRIVER": "dummy",
     "PYGAME_HIDE_SUPPORT_PROMPT": "1",
     "WANDB_MODE": "disabled",
-    "RAY_AUTH_MODE": "disabled",
+    "RAY_AUTH_MODE": "token",  # Ray generates the local token itself
     "RAY_USAGE_STATS_ENABLED": "0",
 }
 ENV.pop("RAY_ADDRESS", None)

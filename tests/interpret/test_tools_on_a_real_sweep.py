@@ -75,7 +75,7 @@ def sweep_dir(tmp_path_factory):
         **os.environ,
         "OMP_NUM_THREADS": "1",
         "WANDB_MODE": "disabled",
-        "RAY_AUTH_MODE": "disabled",
+        "RAY_AUTH_MODE": "token",  # Ray generates the local token itself
         "RAY_USAGE_STATS_ENABLED": "0",
         "SDL_VIDEODRIVER": "dummy",
         "SDL_AUDIODRIVER": "dummy",
