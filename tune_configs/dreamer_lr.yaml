@@ -41,7 +41,7 @@ budgets:
           training_ratio: 16
           actor_lr: 8.0e-5
           critic_lr: 8.0e-5
-          replay_capacity: 100000
+          replay_capacity: 100000   # 12328 B/row, 1.2 GB per trial (checked at setup)
         reporting: {min_sample_timesteps_per_iteration: 250}
   full:
     stop: {num_env_steps_sampled_lifetime: 1300000}
@@ -57,4 +57,4 @@ budgets:
           train_every: 10
           actor_lr: 1.0e-5
           critic_lr: 1.0e-5
-          replay_capacity: 500000
+          replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)

@@ -72,7 +72,7 @@ budgets:
           world_model_lr: 3.0e-4
           actor_lr: 8.0e-5
           critic_lr: 8.0e-5
-          replay_capacity: 100000
+          replay_capacity: 100000   # 12328 B/row, 1.2 GB per trial (checked at setup)
         reporting: {min_sample_timesteps_per_iteration: 250}
       ppo:
         env_runners: {num_envs_per_env_runner: 4}
@@ -94,7 +94,7 @@ budgets:
           world_model_lr: 1.0e-5
           actor_lr: 1.0e-5
           critic_lr: 1.0e-5
-          replay_capacity: 500000   # image rows are 12 KiB: ~6 GB of RAM per trial
+          replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)
       ppo:
         env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
         training: {train_batch_size_per_learner: 8192, minibatch_size: 256}

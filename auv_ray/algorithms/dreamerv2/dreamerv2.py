@@ -47,6 +47,7 @@ from auv_ray.algorithms.dreamerv2.loss_config import (
 )
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, PRESETS
 from auv_ray.algorithms.dreamerv2.replay import DreamerReplayBuffer
+from auv_ray.algorithms.dreamerv2.replay_budget import available_memory_bytes, check_replay_memory
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces
 
 logger = logging.getLogger(__name__)
@@ -179,6 +180,7 @@ class DreamerV2Config(AlgorithmConfig):
         self.train_steps = 1
         # Replay: FIFO capacity in rows (official 2e6; a 64×64×3 image row is 12 KiB).
         self.replay_capacity = 1_000_000
+        self.replay_memory_check = True  # refuse capacities whose rows exceed the memory limit
         self.store_replay_in_checkpoint = False
         self.torch_num_threads: int | None = 1  # 2-core machines: see notes on oversubscription
         # RLlib settings that Dreamer fixes or defaults differently.
@@ -233,6 +235,7 @@ class DreamerV2Config(AlgorithmConfig):
         train_every: int | None = NotProvided,
         train_steps: int = NotProvided,
         replay_capacity: int = NotProvided,
+        replay_memory_check: bool = NotProvided,
         store_replay_in_checkpoint: bool = NotProvided,
         torch_num_threads: int | None = NotProvided,
         **kwargs,
@@ -398,6 +401,10 @@ class DreamerV2(Algorithm):
         errors = check_spaces(observation_space, action_space)
         if errors:
             raise ValueError("DreamerV2: " + "; ".join(errors))
+        memory = available_memory_bytes() if config.replay_memory_check else None
+        check_replay_memory(
+            config.replay_capacity, observation_space, action_space, available_bytes=memory
+        )
         self.replay_buffer = DreamerReplayBuffer(
             observation_space,
             action_space,
@@ -531,6 +538,7 @@ class DreamerV2(Algorithm):
             {
                 "replay_num_rows": self.replay_buffer.get_num_timesteps(),
                 "replay_num_episodes": self.replay_buffer.get_num_episodes(),
+                "replay_num_bytes": self.replay_buffer.get_num_bytes(),
                 "num_env_steps_prefill": c["prefill_env_steps"],
                 "num_env_steps_regular": regular,
                 "num_env_steps_total": regular + c["prefill_env_steps"],

@@ -253,6 +253,15 @@ class DreamerReplayBuffer:
     def get_num_episodes(self) -> int:
         return len(self._episodes)
 
+    def get_num_bytes(self) -> int:
+        """Bytes the stored episodes' arrays hold now (allocated, so growth slack included)."""
+        return sum(
+            e.prev_actions.data.nbytes
+            + e.rewards.data.nbytes
+            + sum(a.data.nbytes for a in e.obs.values())
+            for e in self._episodes
+        )
+
     def get_added_timesteps(self) -> int:
         """Env steps added over the buffer's lifetime (evicted ones included)."""
         return self._num_added_env_steps

@@ -51,6 +51,7 @@ def tiny_config(env, env_config=None, **training):
         "horizon_H": H,
         "prefill_steps": PREFILL,
         "training_ratio": RATIO,
+        "replay_capacity": 20_000,  # the default 1e6 image rows (12 GB) exceed small machines
     }
     settings.update(training)
     return (

@@ -1,0 +1,37 @@
+"""The replay figures quoted in the sweep files are what the replay budget computes."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from auv_ray.algorithms.dreamerv2.replay_budget import format_figure
+from auv_ray.experiments.environments import make_experiment_env
+from auv_ray.experiments.sweeps import BUDGETS, SWEEP_DIR, available_sweeps, resolve_sweep
+
+FIGURE = re.compile(r"replay_capacity:\s*(\d+)\s*#\s*(\d+ B/row, [\d.]+ GB)")
+QUOTED_FROM_ROWS = 100_000  # smaller replays (CI sweeps) need no figure
+
+
+def _dreamer_sweeps() -> list[str]:
+    return [
+        s
+        for s in available_sweeps()
+        if any(e.algorithm == "dreamerv2" for e in resolve_sweep(s, "quick").experiments)
+    ]
+
+
+@pytest.mark.parametrize("sweep", _dreamer_sweeps())
+def test_quoted_replay_figures_match_the_env_spaces(sweep):
+    quoted = dict(FIGURE.findall((SWEEP_DIR / f"{sweep}.yaml").read_text()))
+    for budget in BUDGETS:
+        (exp,) = resolve_sweep(sweep, budget, algorithms=["dreamerv2"]).experiments
+        capacity = exp.training.get("replay_capacity")
+        if capacity is None or capacity < QUOTED_FROM_ROWS:
+            continue
+        assert str(capacity) in quoted, f"{sweep} {budget}: no figure beside replay_capacity"
+        env = make_experiment_env(exp.env, exp.env_config)
+        expected = format_figure(capacity, env.observation_space, env.action_space)
+        env.close()
+        assert quoted[str(capacity)] == expected, f"{sweep} {budget}: replay_capacity {capacity}"
