@@ -4,8 +4,9 @@ The head and a worker node are separate `ray start --block` processes, each with
 own temp dir, so two trials can only run at once if one of them goes to the worker node. The
 cluster is token-authenticated, as the deployment files make every cluster: the sweep driver
 joins with `--address` and the token, as on a real cluster, and writes to a storage path both
-nodes reach; a client without the token is refused. Everything started here runs in its own process group and is stopped by PID (never
-`ray stop`, which would kill every Ray instance on the machine).
+nodes reach; a client without the token is refused. Everything started here runs in its own
+process group and is stopped by PID (never `ray stop`, which would kill every Ray instance on the
+machine).
 """
 
 from __future__ import annotations
