@@ -13,6 +13,7 @@ from typing import Any
 from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
 
 from auv_ray.experiments.callbacks import EnvMetricsCallback
+from auv_ray.experiments.exact_resume import ExactResumeEnvRunner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
 
 # Episodes over which the env runners' success/collision rates are averaged.
@@ -72,6 +73,7 @@ def apply_plan(
         .env_runners(
             **checked_section(config, "env_runners", plan.env_runners, f"{where}.env_runners")
         )
+        .env_runners(env_runner_cls=ExactResumeEnvRunner)  # envs and RNGs in the checkpoints
         .learners(**checked_section(config, "learners", plan.learners, f"{where}.learners"))
         .training(**checked_section(config, "training", training, f"{where}.training"))
         .callbacks(EnvMetricsCallback)

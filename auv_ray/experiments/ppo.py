@@ -15,6 +15,7 @@ from ray.rllib.algorithms.ppo import PPO, PPOConfig
 from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
 from auv_ray.experiments.algorithm_config import apply_plan
+from auv_ray.experiments.exact_resume import ExactResumePPOLearner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
 
 ALGORITHM_CLASS = PPO
@@ -35,4 +36,5 @@ def build_config(
                 "fcnet_hiddens, fcnet_activation, vf_share_layers)"
             )
     config = apply_plan(PPOConfig(), plan, seed=seed, search_overrides=search_overrides)
+    config = config.training(learner_class=ExactResumePPOLearner)  # KL coefficient checkpointed
     return config.rl_module(model_config=DefaultModelConfig(**plan.model))
