@@ -85,7 +85,7 @@ def spaces(kind: str) -> tuple[gym.Space, gym.Space]:
     return obs, gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
 
 
-def make_batch(kind: str, batch: int, length: int, seed: int = 0) -> dict:
+def make_batch(kind: str, batch: int, length: int, seed: int = 0, device: str = "cpu") -> dict:
     """Random replay batch in the DreamerV2 alignment (is_first at the window start)."""
     gen = torch.Generator().manual_seed(seed)
     obs_space, action_space = spaces(kind)
@@ -103,13 +103,20 @@ def make_batch(kind: str, batch: int, length: int, seed: int = 0) -> dict:
                 0, 256, (batch, length, 64, 64, 3), generator=gen, dtype=torch.uint8
             ),
         }
-    return {
+    out = {
         "obs": obs,
         "prev_actions": prev_actions,
         "rewards": torch.randn(batch, length, generator=gen),
         "is_first": is_first,
         "is_terminated": torch.zeros(batch, length),
     }
+    return _to(out, device)
+
+
+def _to(tree, device: str):
+    if isinstance(tree, dict):
+        return {k: _to(v, device) for k, v in tree.items()}
+    return tree.to(device)
 
 
 def load_model_class(tree: str | None):
@@ -135,10 +142,10 @@ def load_model_class(tree: str | None):
     return cls
 
 
-def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int):
+def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int, device="cpu"):
     """(update function, parameter counts) for a model with three Adam optimizers."""
     obs_space, action_space = spaces(kind)
-    model = model_class(obs_space, action_space, {"model_size": size, "seed": 0})
+    model = model_class(obs_space, action_space, {"model_size": size, "seed": 0}).to(device)
     parts = {"world_model": model.world_model, "actor": model.actor, "critic": model.critic}
     lrs = {"world_model": 1e-4, "actor": 8e-5, "critic": 8e-5}
     optimizers = {
@@ -200,8 +207,8 @@ def profile_parts(update) -> dict[str, float]:
     return out
 
 
-def rllib_learner(kind: str, size: str, batch_size: int, length: int, horizon: int):
-    """RLlib DreamerV3 TorchLearner built locally (no Ray workers)."""
+def rllib_learner(kind: str, size: str, batch_size: int, length: int, horizon: int, device="cpu"):
+    """RLlib DreamerV3 TorchLearner built locally (no Ray workers), on ``device``."""
     from ray.rllib.algorithms.dreamerv3 import DreamerV3Config
 
     obs_space, action_space = spaces(kind)
@@ -219,7 +226,7 @@ def rllib_learner(kind: str, size: str, batch_size: int, length: int, horizon: i
             report_dream_data=False,
             report_individual_batch_item_stats=False,
         )
-        .learners(num_learners=0)
+        .learners(num_learners=0, num_gpus_per_learner=1 if device == "cuda" else 0)
         .env_runners(num_env_runners=0)
     )
     return config.build_learner()
@@ -241,7 +248,8 @@ def nearest_rllib(kind: str, params: int, args, cache: dict):
             counts[size] = rllib_param_count(learner)
             del learner
     size = min(counts, key=lambda k: abs(counts[k] - params))
-    return size, counts[size], rllib_learner(kind, size, args.batch, args.length, args.horizon)
+    learner = rllib_learner(kind, size, args.batch, args.length, args.horizon, args.device)
+    return size, counts[size], learner
 
 
 def rllib_update_fn(learner, kind: str, batch_size: int, length: int):
@@ -276,10 +284,10 @@ def median_ratio(numerators: list[float], denominators: list[float]) -> float:
 
 def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dict:
     """Times one (preset, observation kind) row and profiles our update once."""
-    batch = make_batch(kind, args.batch, args.length)
+    batch = make_batch(kind, args.batch, args.length, device=args.device)
     fns, row = {}, {"size": size, "kind": kind}
     for name, cls in classes.items():
-        fns[name], counts = ours_update_fn(cls, size, kind, batch, args.horizon)
+        fns[name], counts = ours_update_fn(cls, size, kind, batch, args.horizon, args.device)
         if name == "ours":
             row.update(params=counts["total"], wm_params=counts["world_model"])
     print(f"ours {size} {kind}: {counts}", flush=True)
@@ -287,9 +295,15 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
         nearest, count, learner = nearest_rllib(kind, row["params"], args, rllib_cache)
         fns["rllib"] = rllib_update_fn(learner, kind, args.batch, args.length)
         row.update(rllib_size=nearest, rllib_params=count)
+    if args.device == "cuda":
+        fns = {name: _synchronized(fn) for name, fn in fns.items()}
     load_before = os.getloadavg()[0]
     clock = time.perf_counter if args.clock == "wall" else time.process_time
     times = time_interleaved(fns, args.repeats, args.warmup, clock)
+    if args.device == "cuda":
+        torch.cuda.reset_peak_memory_stats()
+        fns["ours"]()
+        row["peak_gib"] = torch.cuda.max_memory_allocated() / 2**30
     row["load"] = (load_before + os.getloadavg()[0]) / 2
     row["s"] = statistics.median(times["ours"])
     if "baseline" in times:
@@ -301,8 +315,18 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
         row["per_param"] = row["ratio"] * row["params"] / row["rllib_params"]
     if not args.no_profile:
         row["parts"] = profile_parts(fns["ours"])
+        if "baseline" in fns:
+            row["baseline_parts"] = profile_parts(fns["baseline"])
     print({k: [round(t, 3) for t in v] for k, v in times.items()}, flush=True)
     return row
+
+
+def _synchronized(fn):
+    def call() -> None:
+        fn()
+        torch.cuda.synchronize()
+
+    return call
 
 
 def format_row(row: dict, steps: int) -> str:
@@ -322,6 +346,8 @@ def format_row(row: dict, steps: int) -> str:
             f"{row['ratio']:.2f}×",
             f"{row['per_param']:.2f}×",
         ]
+    if "peak_gib" in row:
+        cells.append(f"{row['peak_gib']:.2f}")
     cells.append(f"{row['load']:.1f}")
     return "| " + " | ".join(cells) + " |"
 
@@ -330,8 +356,8 @@ def print_tables(rows: list[dict], args) -> None:
     steps = args.batch * args.length
     print()
     print(
-        f"B={args.batch} L={args.length} H={args.horizon}, torch threads {args.threads}, "
-        f"{args.clock} seconds, "
+        f"B={args.batch} L={args.length} H={args.horizon}, {args.device}, "
+        f"torch threads {args.threads}, {args.clock} seconds, "
         f"{args.repeats} interleaved repeats after {args.warmup} warm-up; ratios = medians of "
         "per-repeat ratios; load = 1-min load average during the row"
     )
@@ -340,6 +366,8 @@ def print_tables(rows: list[dict], args) -> None:
         header += ["baseline s/update", "speed-up vs baseline"]
     if "rllib_s" in rows[0]:
         header += ["RLlib DV3 size (params)", "RLlib s/update", "speed-up", "per param"]
+    if "peak_gib" in rows[0]:
+        header.append("peak GPU memory [GiB]")
     header.append("load avg")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
@@ -350,14 +378,18 @@ def print_tables(rows: list[dict], args) -> None:
     print()
     print("Where one update's time goes (ms in one profiled update; % of its total):")
     labels = [label for label, _ in PARTS]
-    print("| preset | obs | " + " | ".join(labels) + " | total |")
-    print("|" + "---|" * (len(labels) + 3))
+    print("| preset | obs | code | " + " | ".join(labels) + " | total |")
+    print("|" + "---|" * (len(labels) + 4))
     for row in rows:
-        parts = row["parts"]
-        cells = [f"{parts[k]:.0f} ({100 * parts[k] / parts['total']:.0f} %)" for k in labels]
-        print(
-            f"| {row['size']} | {row['kind']} | " + " | ".join(cells) + f" | {parts['total']:.0f} |"
-        )
+        for code, key in (("baseline", "baseline_parts"), ("ours", "parts")):
+            if key in row:
+                print(_parts_row(row, code, row[key], labels))
+
+
+def _parts_row(row: dict, code: str, parts: dict, labels: list[str]) -> str:
+    cells = [f"{parts[k]:.0f} ({100 * parts[k] / parts['total']:.0f} %)" for k in labels]
+    lead = f"| {row['size']} | {row['kind']} | {code} | "
+    return lead + " | ".join(cells) + f" | {parts['total']:.0f} |"
 
 
 def main() -> None:
@@ -377,6 +409,7 @@ def main() -> None:
         help="cpu: process CPU seconds (robust to other jobs on the machine; with one thread "
         "equal to the wall time of an idle machine); wall: elapsed seconds",
     )
+    parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     parser.add_argument("--no-rllib", action="store_true", help="skip RLlib's DreamerV3")
     parser.add_argument("--no-profile", action="store_true", help="skip the per-part profile")
     parser.add_argument("--rllib-sizes", nargs="+", default=list(RLLIB_SIZES))
@@ -386,6 +419,10 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads < 1:
         parser.error(f"--threads must be >= 1, got {args.threads}")
+    if args.device == "cuda":
+        if not torch.cuda.is_available():
+            parser.error("--device cuda: torch sees no CUDA device")
+        args.clock, args.no_profile = "wall", True  # CPU seconds do not measure GPU work
     torch.set_num_threads(args.threads)
     logging.basicConfig(level=logging.WARNING)
     classes = {"ours": load_model_class(None)}

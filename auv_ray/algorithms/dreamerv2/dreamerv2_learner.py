@@ -10,6 +10,11 @@ Per update (official ``common/tfutils.py::Optimizer``):
   ``max_consecutive_nonfinite`` skipped updates in a row raise an error.
 * Gradients are clipped to a global norm of ``grad_clip_norm`` (100) per optimiser; then the
   decoupled weight decay ``var ← (1 − wd)·var`` (not scaled by the lr) runs before each step.
+* With ``num_learners > 1`` RLlib wraps the module in torch DDP; each learner gets its own
+  ``B / num_learners`` sequences of the batch. The three ``backward(inputs=...)`` passes mark
+  disjoint parameter sets ready, DDP's reducer averages every bucket across learners once all
+  three passes have run, so every optimiser steps on the learners' mean gradient and the weights
+  stay equal (``tests/algorithms/dreamerv2/test_multi_learner.py``).
 * The slow critic is a hard copy of the critic at the first update and every
   ``slow_critic_update`` (100) applied updates; the counters live in the Learner state and
   therefore in checkpoints.
