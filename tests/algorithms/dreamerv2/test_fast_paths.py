@@ -6,6 +6,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
+from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
 from auv_ray.algorithms.dreamerv2.networks.heads import ScalarHead, scalar_heads
@@ -89,3 +90,24 @@ def test_imagined_h_and_z_are_the_feature_halves_and_follow_img_step():
         state = wm.img_step(state, actions[t], generator=gen)
         torch.testing.assert_close(traj["h"][:, t + 1], state["h"])
         torch.testing.assert_close(traj["z"][:, t + 1], state["z"])
+
+
+def test_learner_uses_the_requested_torch_threads():
+    before = torch.get_num_threads()
+    try:
+        for threads in (2, 1):
+            config = (
+                DreamerV2Config()
+                .environment(observation_space=VECTOR_SPACE, action_space=BOX_ACTIONS)
+                .training(
+                    model_size="nano",
+                    batch_size_B=2,
+                    batch_length_L=4,
+                    prefill_steps=8,
+                    torch_num_threads=threads,
+                )
+            )
+            config.build_learner()
+            assert torch.get_num_threads() == threads
+    finally:
+        torch.set_num_threads(before)
