@@ -8,9 +8,13 @@ Reads every Tune trial under ``RESULTS_DIR`` (``progress.csv``/``params.json``, 
   with the published numbers as labelled reference lines: Brudeli 2023 (DreamerV2, 76.8 % success
   and 22.4 % collisions after 1.3 M steps, 500 evaluation episodes) and Meyer et al. (PPO, 84–100 %
   success, static obstacles only). They are the papers' numbers, not this sweep's.
-- ``comparison.md`` / ``comparison.json``: final numbers per algorithm (each trial's last reported
-  value, i.e. the env runners' running mean over their last episodes) with 95 % t-intervals across
-  seeds, and per trial its seed, iterations, env steps and wall time.
+- ``comparison.md`` / ``comparison.json``: final numbers per algorithm and per trial (seed,
+  iterations, env steps, wall time). Where the sweep evaluated its trials' best checkpoints on
+  held-out seeds (``evaluation_episodes``), success, collision and return are those evaluations:
+  rates pooled over all episodes of the algorithm's trials with Wilson intervals, the mean return
+  with a t-interval over episodes. Otherwise they are the training metrics (each trial's last
+  reported value, the env runners' running mean over their last episodes) with 95 % t-intervals
+  across seeds. The tables say which numbers they show.
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_ray.evaluation.stats import Estimate
+from auv_ray.evaluation.sweep_reports import TrialEvaluation, pooled_evaluation, trial_evaluation
 from auv_ray.interpret.tune_results import TrialCurves, load_sweep
 
 FINAL_METRICS = ("success_rate", "collision_rate", "episode_return")
@@ -47,6 +53,10 @@ PUBLISHED = {
     },
 }
 GRID_POINTS = 100
+SHOWN = {
+    "evaluation": "evaluation on held-out seeds",
+    "training": "training means",
+}
 
 
 def mean_ci95(values: list[float]) -> tuple[float, float, float]:
@@ -150,19 +160,50 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
                 low = max(low, 0.0) if math.isfinite(low) else low
             n = sum(math.isfinite(v) for v in values)
             entry[metric] = {"mean": mean, "ci95_low": low, "ci95_high": high, "n": n}
+        evaluations = [e for e in map(_evaluation_of, trials) if e is not None]
+        entry["shown"] = "evaluation" if evaluations else "training"
+        entry["evaluation"] = _evaluation_entry(evaluations) if evaluations else None
         algorithms[algorithm] = entry
-    trials = [
-        {
-            "trial": t.name,
-            "algorithm": t.algorithm,
-            "seed": t.seed,
-            "iterations": t.n_iterations,
-            **{metric: t.final(metric) for metric in FINAL_METRICS + ("env_steps", "time_total_s")},
-        }
-        for ts in groups.values()
-        for t in ts
-    ]
+    trials = []
+    for ts in groups.values():
+        for t in ts:
+            evaluation = _evaluation_of(t)
+            trials.append(
+                {
+                    "trial": t.name,
+                    "algorithm": t.algorithm,
+                    "seed": t.seed,
+                    "iterations": t.n_iterations,
+                    **{m: t.final(m) for m in FINAL_METRICS + ("env_steps", "time_total_s")},
+                    "shown": "evaluation" if evaluation else "training",
+                    "evaluation": _evaluation_entry([evaluation]) if evaluation else None,
+                }
+            )
     return {"algorithms": algorithms, "trials": trials, "published": PUBLISHED}
+
+
+def _evaluation_of(trial: TrialCurves) -> TrialEvaluation | None:
+    return trial_evaluation(trial.path)
+
+
+def _stat(estimate: Estimate) -> dict:
+    return {
+        "mean": estimate.value,
+        "ci95_low": estimate.ci_low,
+        "ci95_high": estimate.ci_high,
+        "n": estimate.n,
+    }
+
+
+def _evaluation_entry(evaluations: list[TrialEvaluation]) -> dict:
+    """Pooled evaluation numbers of ``evaluations`` (one per trial), JSON-ready."""
+    pooled = pooled_evaluation(evaluations)
+    return {
+        "n_trials": len(evaluations),
+        "episodes": sum(e.episodes for e in evaluations),
+        "first_seed": min(e.first_seed for e in evaluations),
+        **{metric: _stat(estimate) for metric, estimate in pooled.items()},
+    }
 
 
 def _pct(stat: dict) -> str:
@@ -183,31 +224,39 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
     lines = [
         f"# Algorithm comparison: `{results_dir}`",
         "",
-        "Final values are each trial's last reported training metrics (running means over the env "
-        "runners' latest episodes); brackets are 95 % Student-t intervals across seeds "
-        "(rates clipped to [0, 100] %); (n=k): only k seeds had finished an episode.",
+        "The column *numbers* says what success, collision and return are. "
+        "*evaluation on held-out seeds*: the sweep's seeded evaluation of each trial's best "
+        "checkpoint on the task as defined, pooled over all episodes of the algorithm's trials; "
+        "brackets are 95 % Wilson intervals over episodes (rates) and a Student-t interval over "
+        "episodes (return). *training means*: each trial's last reported training metrics "
+        "(running means over the env runners' latest episodes); brackets are 95 % Student-t "
+        "intervals across seeds (rates clipped to [0, 100] %); (n=k): only k seeds had finished "
+        "an episode. Env steps and wall time are always the training run's.",
         "",
-        "| algorithm | seeds | success rate | collision rate | episode return | env steps "
-        "| wall time [s] |",
-        "|---|---|---|---|---|---|---|",
+        "| algorithm | seeds | numbers | success rate | collision rate | episode return "
+        "| env steps | wall time [s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for algorithm, entry in summary["algorithms"].items():
         entry = {
-            k: ({**v, "of": entry["n_trials"]} if isinstance(v, dict) else v)
+            k: ({**v, "of": entry["n_trials"]} if isinstance(v, dict) and "mean" in v else v)
             for k, v in entry.items()
         }
+        shown = entry.get("evaluation") or entry
         lines.append(
-            f"| {algorithm} | {entry['n_trials']} | {_pct(entry['success_rate'])} | "
-            f"{_pct(entry['collision_rate'])} | {_num(entry['episode_return'])} | "
+            f"| {algorithm} | {entry['n_trials']} | {_shown_label(entry)} | "
+            f"{_pct(shown['success_rate'])} | {_pct(shown['collision_rate'])} | "
+            f"{_num(shown['episode_return'])} | "
             f"{_num(entry['env_steps'], 0)} | {_num(entry['time_total_s'], 0)} |"
         )
     thesis = PUBLISHED["thesis_dreamerv2"]
     lines.append(
-        f"| *published: Brudeli 2023 DreamerV2* | 1 | *{100 * thesis['success_rate']:.1f} %* | "
+        f"| *published: Brudeli 2023 DreamerV2* | 1 | *500 evaluation episodes* | "
+        f"*{100 * thesis['success_rate']:.1f} %* | "
         f"*{100 * thesis['collision_rate']:.1f} %* | – | *1.3 M* | – |"
     )
     lines.append(
-        "| *published: Meyer et al. PPO (static obstacles)* | – | *84–100 %* | – | – | – | – |"
+        "| *published: Meyer et al. PPO (static obstacles)* | – | – | *84–100 %* | – | – | – | – |"
     )
     lines += [
         "",
@@ -216,19 +265,40 @@ def markdown_report(summary: dict, results_dir: Path) -> str:
         "",
         "## Trials",
         "",
-        "| trial | algorithm | seed | iterations | env steps | wall time [s] | success "
+        "| trial | algorithm | seed | iterations | env steps | wall time [s] | numbers | success "
         "| collisions | return |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in summary["trials"]:
+        evaluation = row.get("evaluation")
+        if evaluation:
+            success, collision = (
+                _pct(evaluation["success_rate"]),
+                _pct(evaluation["collision_rate"]),
+            )
+            episode_return = _num(evaluation["episode_return"])
+        else:
+            success, collision = _fraction(row["success_rate"]), _fraction(row["collision_rate"])
+            episode_return = _number(row["episode_return"])
         lines.append(
             f"| {row['trial'][:60]} | {row['algorithm']} | {row['seed']} | {row['iterations']} | "
-            f"{row['env_steps']:.0f} | {row['time_total_s']:.0f} | "
-            f"{_fraction(row['success_rate'])} | "
-            f"{_fraction(row['collision_rate'])} | {row['episode_return']:.1f} |"
+            f"{row['env_steps']:.0f} | {row['time_total_s']:.0f} | {_shown_label(row)} | "
+            f"{success} | {collision} | {episode_return} |"
         )
     lines += ["", "![learning curves](learning_curves.png)", ""]
     return "\n".join(lines)
+
+
+def _shown_label(entry: dict) -> str:
+    """Which numbers a row shows, with the episode count of an evaluation."""
+    evaluation = entry.get("evaluation")
+    if not evaluation:
+        return SHOWN["training"]
+    return f"{SHOWN['evaluation']} ({evaluation['episodes']} episodes)"
+
+
+def _number(value: float) -> str:
+    return "–" if not math.isfinite(value) else f"{value:.1f}"
 
 
 def _fraction(value: float) -> str:
@@ -272,7 +342,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(args.out) if args.out else Path(args.results_dir) / "comparison"
     for algorithm, entry in summary["algorithms"].items():
-        print(f"{algorithm}: {entry['n_trials']} trials, success {_pct(entry['success_rate'])}")
+        shown = entry.get("evaluation") or entry
+        print(
+            f"{algorithm}: {entry['n_trials']} trials, success {_pct(shown['success_rate'])} "
+            f"({_shown_label(entry)})"
+        )
     print(f"report: {out / 'comparison.md'}")
     return 0
 

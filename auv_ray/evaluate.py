@@ -3,13 +3,16 @@
 PATH is an RLlib algorithm checkpoint, a Tune trial folder (its best checkpoint by success
 rate) or a sweep folder such as ``results/seeds`` (the best trial of each algorithm, or every
 trial with ``--trials all``). Episode ``i`` uses seed ``S + i``; actions are deterministic, so
-the same seed gives the same ``metrics.json``. Output per checkpoint: ``metrics.json``,
-``episodes.csv``, ``summary.md`` and ``trajectories/episode_*.png``.
+the same seed gives the same ``metrics.json``. Episodes run the task as defined: episode limits
+the checkpoint was trained with (``max_episode_steps``, ``min_cumulative_reward``) are removed,
+and the report says so. Output per checkpoint: ``metrics.json``, ``episodes.csv``, ``summary.md``
+and ``trajectories/episode_*.png``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import re
 import sys
@@ -91,6 +94,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{100 * m['collision_rate'].value:.1f} %, return {m['episode_return_mean'].value:.1f}"
             f" -> {result.out_dir}"
         )
+        if result.removed_training_episode_limits:
+            print(
+                "  on the task as defined; removed the training-only episode limits "
+                f"{json.dumps(result.removed_training_episode_limits, sort_keys=True)}"
+            )
     return 0
 
 

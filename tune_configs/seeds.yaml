@@ -57,6 +57,11 @@ budgets:
     seeds: 2
     stop: {time_total_s: 480, num_env_steps_sampled_lifetime: 500000}
     checkpoint: {frequency: 5}
+    # Then each trial's best checkpoint on 50 held-out seeds (the task as defined, 2000-step
+    # limit), which python -m auv_ray.compare reports. Measured on 2 cores: one 2000-step
+    # episode costs ~5 s of CPU for this DreamerV2, ~2 s for PPO; two workers in parallel, so
+    # at most ~5 min more (idle agents run the full 2000 steps), less when they reach the goal.
+    evaluation_episodes: 50
     algorithms:
       dreamerv2:
         # A CPU-sized model (the "small" preset narrowed to 64 units, CNN depth 8), short

@@ -18,6 +18,10 @@ from typing import Any
 from auv_ray.envs import reward
 from auv_ray.envs.reward import DEFAULT_REWARD_PRESET, REWARD_PARAM_RANGES, REWARD_PRESETS
 
+# The keys that end an episode before the goal or a collision (truncation). Training may set
+# them tighter (a sweep's ``training_episode_limits``); evaluations use the defaults below.
+EPISODE_LIMIT_KEYS = ("max_episode_steps", "min_cumulative_reward")
+
 
 class ConfigKeyError(KeyError):
     """A configuration key that the environment does not know."""

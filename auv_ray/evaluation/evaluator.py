@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from auv_ray.envs import ENV_IDS
+from auv_ray.envs.config import EPISODE_LIMIT_KEYS, default_config
 from auv_ray.evaluation.checkpoints import CheckpointInfo
 from auv_ray.evaluation.plots import plot_trajectory
 from auv_ray.evaluation.report import (
@@ -16,6 +18,7 @@ from auv_ray.evaluation.report import (
 )
 from auv_ray.evaluation.rollout import EpisodeRecord, run_jobs, split_jobs
 from auv_ray.evaluation.stats import Estimate
+from auv_ray.experiments.environments import evaluation_env_config
 
 
 @dataclass(frozen=True)
@@ -25,10 +28,19 @@ class EvaluationResult:
     out_dir: Path
     metrics: dict[str, Estimate]
     records: list[EpisodeRecord]
+    removed_training_episode_limits: dict[str, float] = field(default_factory=dict)
 
 
 def default_workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
+
+
+def task_episode_limits(env_id: str) -> dict[str, float] | None:
+    """The episode limits of ``env_id`` as defined (auv_ray ids; None for other envs)."""
+    if env_id not in ENV_IDS:
+        return None
+    defaults = default_config()
+    return {key: defaults[key] for key in EPISODE_LIMIT_KEYS}
 
 
 def evaluate_checkpoint(
@@ -43,7 +55,10 @@ def evaluate_checkpoint(
 ) -> EvaluationResult:
     """Run ``episodes`` episodes (seeds ``seed`` .. ``seed + episodes - 1``) of ``checkpoint``'s
     policy on ``env_id`` (default: the env it trained on, same env config) and write the report
-    with pictures of the first ``render`` episodes into ``out_dir``."""
+    with pictures of the first ``render`` episodes into ``out_dir``.
+
+    The episodes run the task as defined: episode limits the checkpoint trained with
+    (``max_episode_steps``, ``min_cumulative_reward``) are removed, and the report says so."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     if render < 0:
@@ -51,10 +66,11 @@ def evaluate_checkpoint(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     env = env_id or checkpoint.env_id
+    env_config, removed = evaluation_env_config(checkpoint.env_config)
     jobs = split_jobs(
         checkpoint.module_path,
         env,
-        checkpoint.env_config,
+        env_config,
         episodes=episodes,
         base_seed=seed,
         num_workers=num_workers or default_workers(),
@@ -67,7 +83,9 @@ def evaluate_checkpoint(
         "algorithm": checkpoint.algorithm,
         "trial": checkpoint.trial,
         "env": env,
-        "env_config": checkpoint.env_config,
+        "env_config": env_config,
+        "episode_limits": task_episode_limits(env),
+        "removed_training_episode_limits": removed,
         "episodes": episodes,
         "seed": seed,
     }
@@ -79,4 +97,6 @@ def evaluate_checkpoint(
     write_metrics_json(out / "metrics.json", metrics, header)
     write_episodes_csv(out / "episodes.csv", records)
     write_summary_md(out / "summary.md", metrics, header, pictures)
-    return EvaluationResult(out_dir=out, metrics=metrics, records=records)
+    return EvaluationResult(
+        out_dir=out, metrics=metrics, records=records, removed_training_episode_limits=removed
+    )

@@ -97,6 +97,22 @@ def _fmt(value: float, rate: bool) -> str:
     return f"{100 * value:.1f} %" if rate else f"{value:.3g}"
 
 
+def _limits_lines(header: dict[str, Any]) -> list[str]:
+    """What ends an episode here, and the training-only limits that were removed."""
+    lines = []
+    limits = header.get("episode_limits")
+    if limits:
+        lines.append(
+            f"Episode limits of the task as defined: {limits['max_episode_steps']} steps, "
+            f"return floor {limits['min_cumulative_reward']:g}."
+        )
+    removed = header.get("removed_training_episode_limits")
+    if removed:
+        listed = ", ".join(f"{key} {value:g}" for key, value in sorted(removed.items()))
+        lines.append(f"Removed the checkpoint's training-only episode limits ({listed}).")
+    return ["", *lines] if lines else []
+
+
 def write_summary_md(
     path: Path, metrics: dict[str, Estimate], header: dict[str, Any], pictures: Sequence[Path]
 ) -> None:
@@ -106,6 +122,7 @@ def write_summary_md(
         f"Checkpoint: `{header['checkpoint']}`  ",
         f"{header['episodes']} episodes, seeds {header['seed']} .. "
         f"{header['seed'] + header['episodes'] - 1}, deterministic actions.",
+        *_limits_lines(header),
         "",
         "| metric | value | 95 % CI | method |",
         "|---|---|---|---|",

@@ -12,11 +12,11 @@ from pathlib import Path
 
 from auv_ray.evaluation.checkpoints import find_checkpoints
 from auv_ray.evaluation.evaluator import evaluate_checkpoint
+from auv_ray.evaluation.sweep_reports import EVALUATION_DIR
 from auv_ray.experiments.runner import experiment_path
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepPlan
 
 EVALUATION_SEED = 1_000_000
-EVALUATION_DIR = "evaluation"
 
 
 def evaluate_experiment(plan: SweepPlan, exp: ExperimentPlan) -> list[Path]:

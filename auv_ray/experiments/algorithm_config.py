@@ -69,7 +69,7 @@ def apply_plan(
         **checked_section(config, "reporting", plan.reporting, f"{where}.reporting"),
     }
     config = (
-        config.environment(plan.env, env_config=plan.env_config)
+        config.environment(plan.env, env_config=plan.training_env_config)
         .env_runners(
             **checked_section(config, "env_runners", plan.env_runners, f"{where}.env_runners")
         )

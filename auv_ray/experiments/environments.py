@@ -1,14 +1,14 @@
 """Building an env from an id and an env config: the one place every layer gets its envs from.
 
-``create_env(id, config)`` builds an :class:`AUVEnv` from RLlib's env config (an ``EnvContext``,
-a dict subclass): its keys are the env's config keys (``auv_ray.envs.config.default_config()``),
-plus an optional ``render_mode``. ``make_experiment_env`` adds what only experiments know: other
-Gymnasium ids (the config as keyword arguments) and the experiment-only option
-``fault_injection`` (``auv_ray.experiments.fault_injection``), stripped from the env config here
-and nowhere else. ``register_experiment_env(id)`` registers the creator with RLlib
-(``ray.tune.register_env``) under the same name; ``register_rllib_envs`` does so for every
-auv_ray id. Creators seed nothing (RLlib seeds each env through ``reset(seed=...)``), and
-registering does not start Ray.
+``create_env(id, config)`` builds an :class:`AUVEnv` from RLlib's env config (an ``EnvContext``, a
+dict subclass): its keys are the env's config keys (``auv_ray.envs.config.default_config()``), plus
+an optional ``render_mode``. ``make_experiment_env`` adds what only experiments know: other
+Gymnasium ids (the config as keyword arguments) and the experiment-only option ``fault_injection``
+(``auv_ray.experiments.fault_injection``), stripped from the env config here and nowhere else;
+``evaluation_env_config`` drops a training run's episode limits. ``register_experiment_env(id)``
+registers the creator with RLlib (``ray.tune.register_env``) under the same name;
+``register_rllib_envs`` does so for every auv_ray id. Creators seed nothing (RLlib seeds each env
+through ``reset(seed=...)``), and registering does not start Ray.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import gymnasium as gym
 
 from auv_ray.envs import ENV_IDS
 from auv_ray.envs.auv_env import AUVEnv
+from auv_ray.envs.config import EPISODE_LIMIT_KEYS
 from auv_ray.experiments.fault_injection import (
     FAULT_INJECTION_KEY,
     FaultInjectionWrapper,
@@ -51,6 +52,20 @@ def split_env_config(env_config: Mapping[str, Any]) -> tuple[dict[str, Any], dic
     config = dict(env_config)
     fault = config.pop(FAULT_INJECTION_KEY, None)
     return config, (validate_fault_config(fault) if fault is not None else None)
+
+
+def evaluation_env_config(
+    env_config: Mapping[str, Any],
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the config to evaluate on, the episode limits removed from ``env_config``).
+
+    Evaluations run the task as defined: a checkpoint's env config may carry episode limits
+    for training (``training_episode_limits`` of a sweep), which are dropped here, so the env
+    falls back to its own (``default_config()``: 2000 steps, return floor -2000).
+    """
+    config = dict(env_config)
+    removed = {key: config.pop(key) for key in EPISODE_LIMIT_KEYS if key in config}
+    return config, removed
 
 
 def make_experiment_env(

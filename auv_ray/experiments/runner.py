@@ -110,8 +110,16 @@ def describe(plan: SweepPlan, *, cpus_available: float | None) -> str:
             f"{' and at the end' if exp.checkpoint.at_end else ''}, keep best "
             f"{exp.checkpoint.num_to_keep} by {SCORE_ATTRIBUTE}; max_failures {exp.max_failures}",
             f"  env_config: {json.dumps(exp.env_config, sort_keys=True)}",
+            f"  training-only episode limits: {json.dumps(exp.training_episode_limits)} "
+            "(evaluations use the task's)"
+            if exp.training_episode_limits
+            else "",
             f"  training: {json.dumps(exp.training, sort_keys=True)}",
             f"  results: {experiment_path(plan, exp)}",
+            f"  then: {exp.evaluation_episodes} evaluation episodes of each trial's best "
+            "checkpoint on held-out seeds"
+            if exp.evaluation_episodes
+            else "",
         ]
         lines += [
             f"  trial {i}: {json.dumps(t, sort_keys=True)}" for i, t in enumerate(exp.trials())

@@ -23,13 +23,17 @@ A sweep file is plain YAML (see ``tune_configs/seeds.yaml`` for a commented exam
         reporting: {}                      # AlgorithmConfig.reporting() keyword arguments
         model: {fcnet_hiddens: [64]}       # the RLModule's model_config
         search_space: {lr: [1e-4, 3e-4]}   # grid over training keys
+        training_episode_limits:           # the TRAINING env only; evaluations use the task
+          {max_episode_steps: 300, min_cumulative_reward: -500.0}
     budgets:
       quick: {seeds: 2, stop: {...}, algorithms: {ppo: {training: {...}}}}
       full: {...}
 
-A budget is deep-merged over the top level, so it only states what differs. Every mistake
-(an unknown key, a value of the wrong kind) raises :class:`SweepConfigError` naming the dotted
-key and what is allowed.
+A budget is deep-merged over the top level, so it only states what differs. Evaluations (the
+sweep's ``evaluation_episodes`` and ``python -m auv_ray.evaluate``) always run the task as defined:
+they drop ``max_episode_steps`` and ``min_cumulative_reward`` from the trained env config, whether
+``training_episode_limits`` or ``env_config`` set them. Every mistake (an unknown key, a value
+of the wrong kind) raises :class:`SweepConfigError` naming the dotted key and what is allowed.
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from auv_ray.envs.config import EPISODE_LIMIT_KEYS
 
 LOCAL_SWEEP_DIR = Path("tune_configs")  # relative to the working directory
 
@@ -84,7 +90,9 @@ _ALGORITHM_KEYS = (
     "reporting",
     "model",
     "search_space",
+    "training_episode_limits",
 )
+
 _CHECKPOINT_KEYS = ("frequency", "num_to_keep", "at_end")
 _REQUIRED_TOP_KEYS = ("env", "algorithms", "budgets")
 
@@ -117,12 +125,18 @@ class ExperimentPlan:
     reporting: dict[str, Any]
     model: dict[str, Any]
     search_space: dict[str, list[Any]]
+    training_episode_limits: dict[str, Any]  # merged into the training env's config only
     seeds: tuple[int, ...]
     stop: dict[str, float]
     checkpoint: CheckpointPolicy
     max_failures: int
     max_concurrent_trials: int | None
     evaluation_episodes: int
+
+    @property
+    def training_env_config(self) -> dict[str, Any]:
+        """The env config the trials train on: ``env_config`` with the training-only limits."""
+        return {**self.env_config, **self.training_episode_limits}
 
     @property
     def num_env_runners(self) -> int:
@@ -270,7 +284,22 @@ def _resolve_algorithm(section: Any, where: str) -> dict[str, Any]:
             )
     if "num_env_runners" not in resolved["env_runners"]:
         resolved["env_runners"]["num_env_runners"] = 0
+    _check_episode_limits(resolved["training_episode_limits"], f"{where}.training_episode_limits")
     return resolved
+
+
+def _check_episode_limits(limits: dict[str, Any], where: str) -> None:
+    """``max_episode_steps`` an integer >= 1, ``min_cumulative_reward`` a number <= 0."""
+    _check_keys(limits, EPISODE_LIMIT_KEYS, where)
+    if "max_episode_steps" in limits:
+        _positive_int(limits["max_episode_steps"], f"{where}.max_episode_steps")
+    if "min_cumulative_reward" in limits:
+        value = limits["min_cumulative_reward"]
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value <= 0:
+            raise SweepConfigError(
+                f"'{where}.min_cumulative_reward' must be a number <= 0, got {value!r}"
+            )
+        limits["min_cumulative_reward"] = float(value)
 
 
 def _validate_env_config(env_id: str, env_config: dict[str, Any], where: str) -> None:
@@ -317,7 +346,10 @@ def resolve_sweep(
     experiments = []
     for algo, raw_section in sections:
         section = _resolve_algorithm(raw_section, f"{where}.algorithms.{algo}")
-        _validate_env_config(env_id, section["env_config"], f"{where}.algorithms.{algo}.env_config")
+        algo_where = f"{where}.algorithms.{algo}"
+        _validate_env_config(env_id, section["env_config"], f"{algo_where}.env_config")
+        training_env = {**section["env_config"], **section["training_episode_limits"]}
+        _validate_env_config(env_id, training_env, f"{algo_where}.training_episode_limits")
         if num_env_runners is not None:
             section["env_runners"]["num_env_runners"] = num_env_runners
         experiments.append(

@@ -122,3 +122,54 @@ def test_bad_results_dir_gets_one_line_errors(tmp_path, capsys):
     assert "results folder does not exist" in capsys.readouterr().err
     assert compare.main([str(tmp_path)]) == 2
     assert "no Tune trials" in capsys.readouterr().err
+
+
+def _write_evaluation(trial, successes, collisions, returns, seed=1_000_000):
+    """The files the sweep's final evaluation writes for ``trial`` (episodes.csv, metrics.json)."""
+    from auv_ray.evaluation.report import CSV_COLUMNS
+
+    folder = trial.parent / "evaluation" / trial.name
+    folder.mkdir(parents=True)
+    with (folder / "episodes.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(CSV_COLUMNS)
+        for i, (s, c, r) in enumerate(zip(successes, collisions, returns, strict=True)):
+            writer.writerow([i, seed + i, int(s), int(c), 1.0, 2.0, 100, r, 1, 0])
+    (folder / "metrics.json").write_text(json.dumps({"seed": seed, "episodes": len(successes)}))
+
+
+def test_evaluations_replace_training_means_where_the_sweep_made_them(sweep, tmp_path_factory):
+    root, _ = sweep
+    rng = np.random.default_rng(3)
+    flags = []
+    for trial in sorted((root / "PPO_exp").glob("PPO_*")):
+        successes = rng.random(20) < 0.7
+        collisions = ~successes & (rng.random(20) < 0.5)
+        returns = rng.normal(100.0, 30.0, size=20)
+        _write_evaluation(trial, successes, collisions, returns)
+        flags.append((successes, collisions, returns))
+    out = tmp_path_factory.mktemp("evaluated")
+    summary = compare.run(root, out)
+
+    ppo, dreamer = summary["algorithms"]["PPO"], summary["algorithms"]["DreamerV2"]
+    assert ppo["shown"] == "evaluation" and dreamer["shown"] == "training"
+    assert dreamer["evaluation"] is None
+    successes = np.concatenate([f[0] for f in flags])
+    k, n = int(successes.sum()), successes.size
+    wilson = stats.binomtest(k, n).proportion_ci(0.95, method="wilson")
+    assert ppo["evaluation"]["episodes"] == n == 60
+    assert ppo["evaluation"]["success_rate"]["mean"] == pytest.approx(k / n)
+    assert ppo["evaluation"]["success_rate"]["ci95_low"] == pytest.approx(wilson.low)
+    assert ppo["evaluation"]["success_rate"]["ci95_high"] == pytest.approx(wilson.high)
+    collisions = np.concatenate([f[1] for f in flags])
+    assert ppo["evaluation"]["collision_rate"]["mean"] == pytest.approx(collisions.mean())
+    returns = np.concatenate([f[2] for f in flags])
+    assert ppo["evaluation"]["episode_return"]["mean"] == pytest.approx(returns.mean())
+    assert ppo["evaluation"]["episode_return"]["n"] == 60
+
+    markdown = (out / "comparison.md").read_text()
+    assert "| PPO | 3 | evaluation on held-out seeds (60 episodes) |" in markdown
+    assert f"{100 * k / n:.1f} % [{100 * wilson.low:.1f}, {100 * wilson.high:.1f}]" in markdown
+    assert "| DreamerV2 | 3 | training means |" in markdown
+    per_trial = [r for r in summary["trials"] if r["algorithm"] == "PPO"]
+    assert all(r["shown"] == "evaluation" and r["evaluation"]["episodes"] == 20 for r in per_trial)
