@@ -197,11 +197,26 @@ def _run(plan: SweepPlan, args: argparse.Namespace, address: str | None, given: 
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    for o in outcomes:
-        print(
-            f"{o.algorithm}: {o.num_finished}/{o.num_trials} trials finished, results in {o.path}"
-        )
+    _print_summary(plan, outcomes)
     return 1 if any(o.num_errors for o in outcomes) else 0
+
+
+def _print_summary(plan: SweepPlan, outcomes: list) -> None:
+    """The closing summary (trial table, next commands), also written to <storage>/summary.md."""
+    from auv_ray.interpret.sweep_summary import summary_markdown, write_summary
+
+    status = [
+        f"{o.algorithm}: {o.num_finished}/{o.num_trials} trials finished"
+        f"{f', {o.num_errors} failed' if o.num_errors else ''}, results in {o.path}  "
+        for o in outcomes
+    ]
+    markdown = summary_markdown(
+        plan.name, plan.budget, plan.storage_path, {o.algorithm: o.path for o in outcomes}, status
+    )
+    print(markdown)
+    written = write_summary(plan.storage_path, markdown)
+    if written is not None:
+        print(f"this summary: {written}")
 
 
 if __name__ == "__main__":

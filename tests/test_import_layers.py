@@ -2,7 +2,8 @@
 
     envs, algorithms         leaves: import only themselves (ray and torch never in envs)
     experiments              glue of envs, algorithms and Ray; never evaluation or the tools
-    evaluation, interpret    tools on top of experiments; never a CLI
+    evaluation               checkpoints, rollouts, reports on top of experiments
+    interpret                tools that also read evaluation's reports; never a CLI
     CLIs (auv_ray.tune, ...) anything
 
 ``auv_ray.envs`` imports neither ray nor torch (a Ray worker or a plain Gymnasium user loads the
@@ -27,7 +28,7 @@ ALLOWED = {
     "algorithms": set(),
     "experiments": {"envs", "algorithms"},
     "evaluation": {"envs", "algorithms", "experiments"},
-    "interpret": {"envs", "algorithms", "experiments"},
+    "interpret": {"envs", "algorithms", "experiments", "evaluation"},
     CLI: {"auv_ray", *PACKAGES},
 }
 FORBIDDEN_THIRD_PARTY = {"envs": {"ray", "torch"}}

@@ -106,8 +106,9 @@ def describe_checkpoint(
     )
 
 
-def best_checkpoint_of_trial(trial_dir: Path) -> CheckpointInfo:
-    """The trial's checkpoint with the highest recorded success rate (latest among ties)."""
+def best_checkpoint_path(trial_dir: Path) -> tuple[Path, float]:
+    """(the trial's checkpoint with the highest recorded success rate, latest among ties; that
+    rate or NaN), read from the folder and ``result.json`` alone (nothing is unpickled)."""
     candidates = sorted(p for p in trial_dir.glob("checkpoint_*") if is_algorithm_checkpoint(p))
     if not candidates:
         raise CheckpointNotFoundError(f"trial {trial_dir} has no checkpoint_* folder")
@@ -115,7 +116,13 @@ def best_checkpoint_of_trial(trial_dir: Path) -> CheckpointInfo:
     best = max(
         enumerate(candidates), key=lambda ic: (_rank(scores.get(ic[1].name, math.nan)), ic[0])
     )[1]
-    return describe_checkpoint(best, trial=trial_dir.name, score=scores.get(best.name, math.nan))
+    return best, scores.get(best.name, math.nan)
+
+
+def best_checkpoint_of_trial(trial_dir: Path) -> CheckpointInfo:
+    """The trial's checkpoint with the highest recorded success rate (latest among ties)."""
+    best, score = best_checkpoint_path(trial_dir)
+    return describe_checkpoint(best, trial=trial_dir.name, score=score)
 
 
 def _trial_dirs(root: Path) -> list[Path]:

@@ -134,6 +134,20 @@ def test_smoke_sweep_runs_both_algorithms_to_their_stop(smoke_run):
     assert "| DreamerV2_seed=0" in out and "| PPO_seed=0" in out
 
 
+def test_the_sweep_ends_with_its_summary_table_and_next_commands(smoke_run):
+    storage, out = smoke_run
+    summary = (storage / "summary.md").read_text()
+    assert summary in out  # printed at the end and written to <storage>/summary.md
+    rows = [line for line in summary.splitlines() if line.startswith(("| DreamerV2 |", "| PPO |"))]
+    assert len(rows) == 4  # two seeds per algorithm
+    for row in rows:  # the smoke sweep evaluates every trial: evaluation numbers, a checkpoint
+        assert "evaluation, 2 held-out episodes" in row
+        assert "/checkpoint_" in row
+    assert f"python -m auv_ray.compare {storage}" in summary
+    assert f"python -m auv_ray.evaluate --checkpoint {storage}" in summary
+    assert f"tensorboard --logdir {storage}" in summary
+
+
 def _check_report(report: Path, episodes: int, seed: int) -> dict:
     metrics = json.loads((report / "metrics.json").read_text())
     assert metrics["episodes"] == episodes and metrics["seed"] == seed
