@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from _evaluations import write_evaluation
 from PIL import Image
 from scipy import stats
 
@@ -124,20 +125,6 @@ def test_bad_results_dir_gets_one_line_errors(tmp_path, capsys):
     assert "no Tune trials" in capsys.readouterr().err
 
 
-def _write_evaluation(trial, successes, collisions, returns, seed=1_000_000):
-    """The files the sweep's final evaluation writes for ``trial`` (episodes.csv, metrics.json)."""
-    from auv_ray.evaluation.report import CSV_COLUMNS
-
-    folder = trial.parent / "evaluation" / trial.name
-    folder.mkdir(parents=True)
-    with (folder / "episodes.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(CSV_COLUMNS)
-        for i, (s, c, r) in enumerate(zip(successes, collisions, returns, strict=True)):
-            writer.writerow([i, seed + i, int(s), int(c), 1.0, 2.0, 100, r, 1, 0])
-    (folder / "metrics.json").write_text(json.dumps({"seed": seed, "episodes": len(successes)}))
-
-
 def test_evaluations_replace_training_means_where_the_sweep_made_them(sweep, tmp_path_factory):
     root, _ = sweep
     rng = np.random.default_rng(3)
@@ -146,7 +133,7 @@ def test_evaluations_replace_training_means_where_the_sweep_made_them(sweep, tmp
         successes = rng.random(20) < 0.7
         collisions = ~successes & (rng.random(20) < 0.5)
         returns = rng.normal(100.0, 30.0, size=20)
-        _write_evaluation(trial, successes, collisions, returns)
+        write_evaluation(trial, successes, collisions, returns)
         flags.append((successes, collisions, returns))
     out = tmp_path_factory.mktemp("evaluated")
     summary = compare.run(root, out)

@@ -6,9 +6,9 @@ import csv
 import json
 import pickle
 
+from _evaluations import write_evaluation
 from scipy import stats
 
-from auv_ray.evaluation.report import CSV_COLUMNS
 from auv_ray.interpret.sweep_summary import SUMMARY_FILE, summary_markdown, write_summary
 
 
@@ -41,17 +41,6 @@ def _trial(experiment, name, seed, success_by_iteration, checkpoint_scores):
     return trial
 
 
-def _evaluation(trial, successes, collisions, returns):
-    folder = trial.parent / "evaluation" / trial.name
-    folder.mkdir(parents=True)
-    with (folder / "episodes.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(CSV_COLUMNS)
-        for i, (s, c, r) in enumerate(zip(successes, collisions, returns, strict=True)):
-            writer.writerow([i, 1_000_000 + i, int(s), int(c), 1.0, 0.5, 300, r, 1, 0])
-    (folder / "metrics.json").write_text(json.dumps({"seed": 1_000_000}))
-
-
 def test_the_summary_shows_each_trial_its_best_checkpoint_and_the_next_commands(
     tmp_path, monkeypatch
 ):
@@ -67,7 +56,7 @@ def test_the_summary_shows_each_trial_its_best_checkpoint_and_the_next_commands(
     )
     _trial(experiment, "PPO_env_00001_1_seed=1", 1, [0.1, 0.3], {"checkpoint_000000": 0.3})
     successes = [True] * 7 + [False] * 3
-    _evaluation(evaluated, successes, [False] * 8 + [True] * 2, [100.0] * 7 + [-500.0] * 3)
+    write_evaluation(evaluated, successes, [False] * 8 + [True] * 2, [100.0] * 7 + [-500.0] * 3)
 
     markdown = summary_markdown(
         "seeds", "quick", str(storage), {"ppo": experiment}, ["ppo: 2/2 trials finished"]
