@@ -1,5 +1,6 @@
-# The main job: DreamerV2 (image + dense) and PPO (flat vector) over five seeds on the thesis
-# training task. Run it with:  python -m auv_ray.tune --sweep seeds --budget quick
+# The main job: DreamerV2 and PPO over five seeds on the thesis training task. The quick (CPU)
+# budget gives both the flat vector observation; the full budget trains DreamerV2 on the image +
+# dense thesis configuration. Run it with:  python -m auv_ray.tune --sweep seeds --budget quick
 description: DreamerV2 and PPO x 5 seeds on auv_ray/MovingObstacles-v0 (thesis training task)
 env: auv_ray/MovingObstacles-v0
 seeds: 5
@@ -64,21 +65,30 @@ budgets:
     evaluation_episodes: 50
     algorithms:
       dreamerv2:
-        # A CPU-sized model (the "small" preset narrowed to 64 units, CNN depth 8), short
-        # sequences and DMC learning rates, so that a few hundred updates fit in 8 minutes.
+        # The CPU settings that learn PathFollowing-v0 (tune_configs/path_following.yaml, found
+        # by benchmarks/dreamer_ablation.py), with the flat vector observation PPO gets: the
+        # image needs a GPU-sized budget. Each line that differs from the official DreamerV2
+        # defaults says why.
+        env_config:
+          observation: {image: false, lidar: false, vector: true}  # dense + pooled rangefinder
+        # 300-step training episodes: 11 starts per 3000 prefill steps instead of 3; without them
+        # 95 % but a slow, low-return policy (+23). Evaluation keeps the task's 2000 steps.
+        training_episode_limits: {max_episode_steps: 300}
+        env_runners: {rollout_fragment_length: 10}
         training:
           model_size: small
-          model_overrides: {deter: 64, hidden: 64, stoch: 16, classes: 16, cnn_depth: 8,
-                            mlp_units: 64, head_units: 64, actor_units: 64, critic_units: 64}
           batch_size_B: 16
-          batch_length_L: 16
-          prefill_steps: 1000
-          training_ratio: 16          # replayed rows per env step: one update per 16 env steps
-          world_model_lr: 3.0e-4
+          batch_length_L: 32          # official 50; shorter windows halve an update's CPU cost
+          gamma: 0.99                 # official 0.99; the thesis's 0.995 circled at full rudder (0 %)
+          actor_entropy: 3.0e-3       # official 2e-3 (DMC 1e-4, which did as well on seed 0)
+          return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
+          world_model_lr: 3.0e-4      # DMC learning rates (official dmc_proprio)
           actor_lr: 8.0e-5
           critic_lr: 8.0e-5
-          replay_capacity: 100000   # 12328 B/row, 1.2 GB per trial (checked at setup)
-        reporting: {min_sample_timesteps_per_iteration: 250}
+          prefill_steps: 3000         # official 10000; 5000 left 202 updates by 6 k steps (0 %)
+          train_every: 5              # official 5; every 10 (the old setting) was at 0 % by 6 k
+          replay_capacity: 200000     # 148 B/row, 30 MB per trial (checked at setup)
+        reporting: {min_sample_timesteps_per_iteration: 1000}
       ppo:
         env_runners: {num_envs_per_env_runner: 4}
         training: {train_batch_size_per_learner: 4096, minibatch_size: 256}
