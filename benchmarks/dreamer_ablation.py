@@ -139,7 +139,14 @@ CURVE_COLUMNS = (
     "train_episode_return_mean",
     "wm_loss",
 )
-CURVE_KEYS = ("eval_success_rate", "eval_return_mean", "entropy_dim0")  # the three panels
+#: The four panels of curves.png.
+CURVE_KEYS = ("eval_success_rate", "eval_return_mean", "thrust_small_heading", "entropy_dim0")
+CURVE_TITLES = (
+    "greedy success, held-out seeds",
+    "greedy return",
+    "greedy thrust fraction on replay states facing the path (|χ| < 45°)",
+    "actor entropy of the thrust dimension (−1.58: pinned to a bound)",
+)
 
 
 # ---------------------------------------------------------------------- one arm (subprocess)
@@ -405,23 +412,28 @@ def _plot_curves(out: Path, png: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    for arm in ARMS:
+    fig, axes = plt.subplots(2, 2, figsize=(14, 8), sharex=True)
+    cycle = plt.get_cmap("tab20").colors  # one colour per arm, line style per seed
+    for index, arm in enumerate(ARMS):
+        color = cycle[index % len(cycle)]
         for curve in sorted((out / arm.name).glob("seed*/curve.csv")):
             with curve.open() as f:
                 data = list(csv.DictReader(f))
             if not data:
                 continue
+            seed = int(curve.parent.name.removeprefix("seed"))
             steps = [int(r["env_steps"]) for r in data]
-            label = f"{arm.name} ({curve.parent.name})"
-            for ax, key in zip(axes, CURVE_KEYS, strict=True):
-                ax.plot(steps, [float(r[key]) for r in data], "o-", ms=3, label=label)
-    titles = ("greedy success (held-out seeds)", "greedy return", "actor entropy, thrust dim")
-    for ax, title in zip(axes, titles, strict=True):
+            style = ("o-", "s--", "^:")[seed % 3]
+            label = f"{arm.name} seed {seed}"
+            for ax, key in zip(axes.flat, CURVE_KEYS, strict=True):
+                values = [float(r[key]) for r in data]
+                ax.plot(steps, values, style, color=color, ms=3, lw=1, label=label)
+    for ax, title in zip(axes.flat, CURVE_TITLES, strict=True):
         ax.set_title(title)
+    for ax in axes[1]:
         ax.set_xlabel("env steps (prefill included)")
-    axes[2].axhline(-1.577, color="k", ls="--", lw=1, label="saturated (−1.58)")
-    axes[0].legend(fontsize=6, ncol=2)
+    axes[1, 1].axhline(-1.577, color="k", ls="--", lw=1)
+    axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.tight_layout()
     fig.savefig(png, dpi=90)
     plt.close(fig)
