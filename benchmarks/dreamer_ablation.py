@@ -390,7 +390,7 @@ def summarize(args) -> None:
         writer.writeheader()
         writer.writerows(rows)
     header = (
-        "| arm | seed | success [95 % CI] | return | entropy a0 / a1 | thrust |χ|<45° / >90° "
+        "| arm | seed | success [95 % CI] | return | entropy a0 / a1 | thrust χ < 45° / > 90° "
         "| env steps | updates | wall [min] |\n|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = [
