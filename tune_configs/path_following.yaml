@@ -34,7 +34,7 @@ algorithms:
       critic_lr: 8.0e-5
       prefill_steps: 3000     # official 10000; 5000 left 202 updates by 6 k steps (0 %)
       train_every: 5          # official 5; every 10 (the old setting) was at 0 % by 6 k
-      replay_capacity: 200000  # 148 B/row, 30 MB (checked at setup)
+      replay_capacity: 200000  # 148 B/row, 30 MB per trial (checked at setup)
     reporting: {min_sample_timesteps_per_iteration: 1000}
   ppo:
     env_config:

@@ -10,7 +10,7 @@ from auv_ray.algorithms.dreamerv2.replay_budget import format_figure
 from auv_ray.experiments.environments import make_experiment_env
 from auv_ray.experiments.sweeps import BUDGETS, SWEEP_DIR, available_sweeps, resolve_sweep
 
-FIGURE = re.compile(r"replay_capacity:\s*(\d+)\s*#\s*(\d+ B/row, [\d.]+ GB)")
+FIGURE = re.compile(r"replay_capacity:\s*(\d+)\s*#\s*(\d+ B/row, [\d.]+ [GM]B)")
 QUOTED_FROM_ROWS = 100_000  # smaller replays (CI sweeps) need no figure
 
 

@@ -126,6 +126,10 @@ def _gib(num_bytes: int) -> str:
 
 
 def format_figure(capacity: int, observation_space: gym.Space, action_space: gym.Space) -> str:
-    """``"<row> B/row, <total> GB"``: the figure the sweep files quote next to replay_capacity."""
+    """``"<row> B/row, <total> GB"`` (``MB`` below 1 GB): the figure the sweep files quote next
+    to replay_capacity."""
     size = row_bytes(observation_space, action_space)
-    return f"{size} B/row, {capacity * size / 1e9:.1f} GB"
+    total = capacity * size
+    if total < 1e9:
+        return f"{size} B/row, {total / 1e6:.0f} MB"
+    return f"{size} B/row, {total / 1e9:.1f} GB"
