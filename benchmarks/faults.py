@@ -135,10 +135,12 @@ class Sweep:
             if predicate():
                 return time.monotonic() - start
             if self.proc is not None and self.proc.poll() is not None and not predicate():
+                self.kill_all()
                 raise RuntimeError(
                     f"the sweep ended before {what}:\n{self.log.read_text()[-2000:]}"
                 )
             time.sleep(0.2)
+        self.kill_all()  # leave no Ray behind when a fault run gives up
         raise RuntimeError(f"timed out waiting for {what}")
 
 
