@@ -25,6 +25,7 @@ A sweep file is plain YAML (see ``tune_configs/seeds.yaml`` for a commented exam
         search_space: {lr: [1e-4, 3e-4]}   # grid over training keys
         training_episode_limits:           # the TRAINING env only; evaluations use the task
           {max_episode_steps: 300, min_cumulative_reward: -500.0}
+        stop: {time_total_s: 600}          # over the sweep's stop, for this algorithm only
     budgets:
       quick: {seeds: 2, stop: {...}, algorithms: {ppo: {training: {...}}}}
       full: {...}
@@ -91,6 +92,7 @@ _ALGORITHM_KEYS = (
     "model",
     "search_space",
     "training_episode_limits",
+    "stop",  # merged over the sweep's stop for this algorithm only
 )
 
 _CHECKPOINT_KEYS = ("frequency", "num_to_keep", "at_end")
@@ -352,9 +354,20 @@ def resolve_sweep(
         _validate_env_config(env_id, training_env, f"{algo_where}.training_episode_limits")
         if num_env_runners is not None:
             section["env_runners"]["num_env_runners"] = num_env_runners
+        algo_stop = section.pop("stop")
+        algo_policy = dict(policy)
+        if algo_stop:
+            algo_policy["stop"] = _resolve_stop(
+                {**policy["stop"], **algo_stop}, f"{algo_where}.stop"
+            )
         experiments.append(
             ExperimentPlan(
-                sweep=sweep_name, budget=budget, algorithm=algo, env=env_id, **section, **policy
+                sweep=sweep_name,
+                budget=budget,
+                algorithm=algo,
+                env=env_id,
+                **section,
+                **algo_policy,
             )
         )
     return SweepPlan(

@@ -18,7 +18,7 @@ from auv_ray.experiments.sweeps import (
 )
 from auv_ray.tune import main
 
-REQUIRED_SWEEPS = {"seeds", "dreamer_kl", "dreamer_lr", "ppo_lr", "smoke"}
+REQUIRED_SWEEPS = {"seeds", "path_following", "dreamer_kl", "dreamer_lr", "ppo_lr", "smoke"}
 
 
 def test_required_sweep_files_exist():
@@ -131,6 +131,22 @@ budgets:
 def test_a_sweep_file_given_by_path_resolves(tmp_path):
     plan = resolve_sweep(_write_sweep(tmp_path, GOOD), "quick")
     assert plan.name == "custom" and plan.num_trials == 1
+
+
+def test_an_algorithm_stop_is_merged_over_the_sweep_stop_for_that_algorithm_only(tmp_path):
+    body = GOOD.replace(
+        "    training: {lr: 1.0e-3}\n",
+        "    training: {lr: 1.0e-3}\n    stop: {time_total_s: 60}\n"
+        "  dreamerv2:\n    env_config: {observation: {image: false}}\n",
+    )
+    plan = resolve_sweep(_write_sweep(tmp_path, body), "quick")
+    stops = {exp.algorithm: exp.stop for exp in plan.experiments}
+    assert stops == {
+        "ppo": {"training_iteration": 1, "time_total_s": 60},
+        "dreamerv2": {"training_iteration": 1},
+    }
+    with pytest.raises(SweepConfigError, match=r"algorithms\.ppo\.stop\.time_total_s"):
+        resolve_sweep(_write_sweep(tmp_path, body.replace("time_total_s: 60", "time_total_s: 0")))
 
 
 @pytest.mark.parametrize(
