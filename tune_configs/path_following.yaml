@@ -61,10 +61,15 @@ algorithms:
 
 budgets:
   quick:
-    # One trial per algorithm, one after the other, about 15 minutes in all on 2 cores.
+    # One trial per algorithm, one after the other, about 15 minutes in all on 2 cores: 7 min
+    # of DreamerV2 (~5 k env steps), 4 min of PPO (~80 k env steps), then 50 evaluation
+    # episodes each.
     seeds: 1
     stop: {time_total_s: 420, num_env_steps_sampled_lifetime: 500000}
     checkpoint: {frequency: 2}
+    algorithms:
+      ppo:
+        stop: {time_total_s: 240}
   full:
     # Three seeds to 50 k env steps each (DreamerV2: ~9,400 updates; hours on a CPU core).
     stop: {num_env_steps_sampled_lifetime: 50000}
