@@ -174,20 +174,9 @@ def build_config(arm: Arm, seed: int, eval_every: int):
 
 def evaluate(module, env, episodes: int) -> dict:
     """Greedy stateful episodes on seeds EVAL_SEED + i: success flags and returns."""
-    from auv_ray.evaluation.policy import ModulePolicy
+    from auv_ray.evaluation.policy import greedy_episodes
 
-    policy = ModulePolicy(module, env.action_space)
-    returns, successes = [], []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=EVAL_SEED + k)
-        policy.reset(EVAL_SEED + k)
-        done, total, info = False, 0.0, {}
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += float(reward)
-            done = terminated or truncated
-        returns.append(total)
-        successes.append(bool(info.get("reached_goal")) and not info.get("collision"))
+    returns, successes = greedy_episodes(module, env, range(EVAL_SEED, EVAL_SEED + episodes))
     return {"returns": returns, "successes": successes}
 
 

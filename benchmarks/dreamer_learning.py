@@ -117,20 +117,9 @@ def build_config(task: dict, args) -> DreamerV2Config:
 
 def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, float]:
     """Greedy stateful rollouts as ``python -m auv_ray.evaluate`` acts: (mean return, success)."""
-    from auv_ray.evaluation.policy import ModulePolicy
+    from auv_ray.evaluation.policy import greedy_episodes
 
-    policy = ModulePolicy(module, env.action_space)
-    returns, successes = [], []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k)
-        policy.reset(seed + k)
-        done, total, info = False, 0.0, {}
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += float(reward)
-            done = terminated or truncated
-        returns.append(total)
-        successes.append(bool(info.get("reached_goal", False)) and not info.get("collision", False))
+    returns, successes = greedy_episodes(module, env, range(seed, seed + episodes))
     return float(np.mean(returns)), float(np.mean(successes))
 
 

@@ -70,6 +70,26 @@ class ModulePolicy:
         return action
 
 
+def greedy_episodes(
+    module: RLModule, env: gym.Env, seeds: range | list[int]
+) -> tuple[list[float], list[bool]]:
+    """One deterministic episode per seed (env and module sampling reseeded by it), in-process:
+    the returns and whether each reached the goal without a collision."""
+    policy = ModulePolicy(module, env.action_space)
+    returns, successes = [], []
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        policy.reset(int(seed))
+        done, total, info = False, 0.0, {}
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+        successes.append(bool(info.get("reached_goal", False)) and not info.get("collision", False))
+    return returns, successes
+
+
 def _batch_of_one(obs: Any) -> Any:
     if isinstance(obs, dict):
         return {k: _batch_of_one(v) for k, v in obs.items()}

@@ -159,7 +159,9 @@ def _check_report(report: Path, episodes: int, seed: int) -> dict:
     assert success["ci95"][0] <= success["value"] <= success["ci95"][1]
     mean_length = sum(int(e["length"]) for e in rows) / episodes
     assert metrics["metrics"]["episode_length_mean"]["value"] == pytest.approx(mean_length)
-    assert all(1 <= int(e["length"]) <= 200 for e in rows)
+    # The smoke sweep trains on 200-step episodes; evaluations run the task as defined.
+    assert metrics["removed_training_episode_limits"] == {"max_episode_steps": 200}
+    assert all(1 <= int(e["length"]) <= 2000 for e in rows)
     assert (report / "trajectories" / "episode_000.png").stat().st_size > 1000
     assert "success rate" in (report / "summary.md").read_text()
     return metrics["metrics"]
