@@ -3,8 +3,9 @@
 ``python benchmarks/faults.py`` runs, one after another, on a local Ray started by the sweep CLI:
 
 1. ``kill -9`` of the trial's worker process mid-iteration (Tune restores it from its latest
-   checkpoint): time from the kill to the next new iteration, iterations redone, duplicate
-   ``training_iteration`` rows in ``progress.csv``;
+   checkpoint): time from the kill to the next new iteration, iterations redone (read from the
+   row where ``iterations_since_restore`` restarts at 1), duplicate ``training_iteration`` rows
+   in ``progress.csv``;
 2. ``kill -9`` of the driver, then the same command with ``--resume``;
 3. an env that raises on step (the sweeps' ``fault_injection`` option);
 4. a burst of non-finite DreamerV2 losses (NaN rewards in the sampled batches): skipped and
@@ -121,13 +122,26 @@ class Sweep:
         trials = sorted(experiment.glob("*/params.json")) if experiment.is_dir() else []
         return trials[0].parent if trials else None
 
-    def iterations(self) -> list[int]:
+    def rows(self) -> list[dict[str, str]]:
         trial = self.trial()
         path = trial / "progress.csv" if trial else None
         if path is None or not path.is_file():
             return []
         with path.open() as f:
-            return [int(row["training_iteration"]) for row in csv.DictReader(f)]
+            return list(csv.DictReader(f))
+
+    def iterations(self) -> list[int]:
+        return [int(row["training_iteration"]) for row in self.rows()]
+
+    def restored_from(self) -> int | None:
+        """The iteration the last restore continued from (its first row restarts
+        ``iterations_since_restore`` at 1), or None if the trial was never restored."""
+        restarts = [
+            int(row["training_iteration"]) - 1
+            for row in self.rows()
+            if int(row["iterations_since_restore"]) == 1 and int(row["training_iteration"]) > 1
+        ]
+        return restarts[-1] if restarts else None
 
     def wait_for(self, predicate: Callable[[], bool], what: str) -> float:
         start = time.monotonic()
@@ -183,7 +197,7 @@ def fault_kill_trial_worker(folder: Path) -> dict:
     recover_s = sweep.wait_for(lambda: len(sweep.iterations()) > last, "the next iteration")
     code = sweep.wait()
     iterations = sweep.iterations()
-    restored_from = _checkpoint_before(iterations, last)
+    restored_from = sweep.restored_from()
     return {
         "fault": "`kill -9` of the trial's worker mid-iteration",
         "happens": f"Tune restores the trial from its latest checkpoint and finishes (exit {code})",
@@ -211,16 +225,10 @@ def fault_kill_driver(folder: Path) -> dict:
     return {
         "fault": "`kill -9` of the driver, then `--resume`",
         "happens": f"`--resume` continues the trial from its latest checkpoint (exit {code})",
-        "lost": f"{last - _checkpoint_before(iterations, last)} finished iteration(s) redone, "
+        "lost": f"{last - sweep.restored_from()} finished iteration(s) redone, "
         f"{recover_s:.0f} s from `--resume` to the next new iteration (Ray start included); "
         f"{_duplicates(iterations)} duplicate rows in progress.csv",
     }
-
-
-def _checkpoint_before(iterations: list[int], last: int) -> int:
-    """The iteration a restored run continued from: the row after ``last``'s first report."""
-    first_after = iterations[iterations.index(last) + 1]
-    return first_after - 1
 
 
 def fault_env_raises(folder: Path) -> dict:
@@ -242,7 +250,8 @@ def fault_env_raises(folder: Path) -> dict:
     recover_s = sweep.wait_for(lambda: max(sweep.iterations() or [0]) > last, "recovery")
     code = sweep.wait()
     iterations = sweep.iterations()
-    redone = last - _checkpoint_before(iterations, last) if last in iterations else 0
+    restored_from = sweep.restored_from()
+    redone = last - restored_from if restored_from is not None else 0
     return {
         "fault": "the env raises on step (`fault_injection`)",
         "happens": f"the trial fails and Tune restores it from its latest checkpoint (exit {code})",
@@ -266,20 +275,22 @@ def fault_corrupted_checkpoint(folder: Path) -> dict:
         pickle_file.write_bytes(b"corrupted")
     sweep.start("--resume")
     code = sweep.wait()
-    iterations = sweep.iterations()
-    after = iterations[iterations.index(last) + 1 :] if last in iterations else []
+    restored_from = sweep.restored_from()
     error_files = list(sweep.trial().glob("error*.txt"))
     reason = ""
     if error_files:
         lines = [ln for ln in error_files[0].read_text().splitlines() if ln.strip()]
         reason = lines[-1][:160] if lines else ""
-    outcome = f"resumed from iteration {after[0] - 1}" if after else f"the trial errored ({reason})"
+    resumed = restored_from is not None
+    outcome = (
+        f"resumed from iteration {restored_from}" if resumed else f"the trial errored ({reason})"
+    )
     return {
         "fault": "corrupted latest checkpoint, then `--resume`",
         "happens": f"{outcome}; exit {code}",
         "lost": (
-            f"{last - (after[0] - 1)} iteration(s) redone"
-            if after
+            f"{last - restored_from} iteration(s) redone"
+            if resumed
             else "the trial: restore it from an earlier checkpoint by hand"
         ),
     }

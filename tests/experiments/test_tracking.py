@@ -6,6 +6,10 @@ import os
 
 import pytest
 
+from auv_ray.experiments.result_logs import (
+    ResumeSafeCSVLoggerCallback,
+    ResumeSafeJsonLoggerCallback,
+)
 from auv_ray.experiments.tracking import (
     WANDB_UPLOAD_TIMEOUT_S,
     prepare_wandb_environment,
@@ -13,8 +17,12 @@ from auv_ray.experiments.tracking import (
 )
 
 
-def test_disabled_adds_no_callback():
-    assert tune_callbacks("disabled", project="p", group="g") == []
+def test_disabled_adds_only_the_result_loggers():
+    callbacks = tune_callbacks("disabled", project="p", group="g")
+    assert [type(c) for c in callbacks] == [
+        ResumeSafeCSVLoggerCallback,
+        ResumeSafeJsonLoggerCallback,
+    ]
 
 
 def test_offline_logger_needs_no_key_and_has_a_short_upload_timeout(tmp_path, monkeypatch):
@@ -23,7 +31,7 @@ def test_offline_logger_needs_no_key_and_has_a_short_upload_timeout(tmp_path, mo
         monkeypatch.setenv(name, "")
     prepare_wandb_environment("offline")
     assert os.environ["WANDB_MODE"] == "offline"
-    (callback,) = tune_callbacks("offline", project="auv_ray-smoke", group="ppo")
+    *_, callback = tune_callbacks("offline", project="auv_ray-smoke", group="ppo")
     assert callback.project == "auv_ray-smoke"
     assert callback._upload_timeout == WANDB_UPLOAD_TIMEOUT_S <= 60
     callback.setup()  # the API-key check is skipped offline

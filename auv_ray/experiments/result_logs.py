@@ -1,0 +1,128 @@
+"""Per-trial result logs that stay one row per iteration across restores.
+
+When Tune restores a trial (a killed worker, an env that raised, ``--resume`` after the driver
+died), the trial goes on from its latest checkpoint and redoes the iterations after it. Tune's
+own CSV and JSON loggers append, so ``progress.csv`` and ``result.json`` then hold those
+iterations twice: once from the run that was lost, once from the run that went on. The loggers
+here are Tune's, except that before a reopened file receives its first result they drop the rows
+of that result's iteration and every later one, so each file holds the run that went on, one row
+per ``training_iteration``. (TensorBoard event files cannot be rewritten; TensorBoard shows a
+redone step as a second point at the same x.)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+
+from ray.air.constants import EXPR_PROGRESS_FILE, EXPR_RESULT_FILE
+from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
+
+ITERATION_KEY = "training_iteration"
+
+
+def _iteration(value) -> int | None:
+    try:
+        return int(float(value))
+    except (TypeError, ValueError):
+        return None
+
+
+def _replace_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file, so a crash leaves the old file."""
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def drop_csv_rows_from(path: Path, first_redone: int) -> int:
+    """Drop the rows of ``path`` whose iteration is ``first_redone`` or later; return how many."""
+    if not path.exists() or path.stat().st_size == 0:
+        return 0
+    with path.open(newline="") as f:
+        header, *body = list(csv.reader(f))
+    if ITERATION_KEY not in header:
+        return 0
+    column = header.index(ITERATION_KEY)
+    kept = [
+        row
+        for row in body
+        if len(row) <= column or (it := _iteration(row[column])) is None or it < first_redone
+    ]
+    if len(kept) == len(body):
+        return 0
+    text = io.StringIO(newline="")
+    csv.writer(text).writerows([header, *kept])
+    _replace_text(path, text.getvalue())
+    return len(body) - len(kept)
+
+
+def drop_json_lines_from(path: Path, first_redone: int) -> int:
+    """Drop the results of ``path`` (one JSON object per line) from iteration ``first_redone``."""
+    if not path.exists():
+        return 0
+    lines = path.read_text().splitlines(keepends=True)
+    kept = []
+    for line in lines:
+        try:
+            iteration = _iteration(json.loads(line).get(ITERATION_KEY))
+        except (json.JSONDecodeError, AttributeError):
+            iteration = None  # a line cut by a crash mid-write is dropped with the redone ones
+            if not line.endswith("\n"):
+                continue
+        if iteration is None or iteration < first_redone:
+            kept.append(line)
+    if len(kept) == len(lines):
+        return 0
+    _replace_text(path, "".join(kept))
+    return len(lines) - len(kept)
+
+
+class ResumeSafeCSVLoggerCallback(CSVLoggerCallback):
+    """Tune's ``progress.csv`` logger, one row per iteration across restores."""
+
+    def log_trial_result(self, iteration: int, trial, result: dict) -> None:
+        if trial not in self._trial_files:
+            self._setup_trial(trial)
+            first = _iteration(result.get(ITERATION_KEY))
+            path = Path(trial.local_path, EXPR_PROGRESS_FILE)
+            if first is not None and path.exists():
+                self._trial_files[trial].close()
+                drop_csv_rows_from(path, first)
+                self._trial_continue[trial] = path.stat().st_size > 0
+                self._trial_files[trial] = path.open("at")
+        super().log_trial_result(iteration, trial, result)
+
+
+class ResumeSafeJsonLoggerCallback(JsonLoggerCallback):
+    """Tune's ``result.json`` logger, one line per iteration across restores."""
+
+    def __init__(self):
+        super().__init__()
+        self._untrimmed: set = set()  # (re)opened files that have not had a result yet
+
+    def log_trial_start(self, trial) -> None:
+        super().log_trial_start(trial)
+        self._untrimmed.add(trial)
+
+    def log_trial_result(self, iteration: int, trial, result: dict) -> None:
+        if trial not in self._trial_files:
+            self.log_trial_start(trial)
+        if trial in self._untrimmed:
+            self._untrimmed.discard(trial)
+            first = _iteration(result.get(ITERATION_KEY))
+            path = Path(trial.local_path, EXPR_RESULT_FILE)
+            if first is not None and path.exists():
+                self._trial_files[trial].close()
+                drop_json_lines_from(path, first)
+                self._trial_files[trial] = path.open("at")
+        super().log_trial_result(iteration, trial, result)
+
+
+def result_loggers() -> list:
+    """The CSV and JSON loggers every sweep uses instead of Tune's defaults."""
+    return [ResumeSafeCSVLoggerCallback(), ResumeSafeJsonLoggerCallback()]

@@ -1,0 +1,104 @@
+"""Result logs keep one row per iteration when a restored trial redoes iterations."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from auv_ray.experiments.result_logs import (
+    ResumeSafeCSVLoggerCallback,
+    ResumeSafeJsonLoggerCallback,
+    drop_csv_rows_from,
+    drop_json_lines_from,
+)
+
+
+class FakeTrial:
+    """What Tune's file loggers read from a trial: its folder, config, no checkpoint to sync."""
+
+    checkpoint = None
+
+    def __init__(self, folder: Path):
+        self.local_path = str(folder)
+        self.config = {"seed": 0}
+        self.init_local_path()  # Tune creates the trial folder before any logger sees it
+
+    def init_local_path(self) -> None:
+        Path(self.local_path).mkdir(parents=True, exist_ok=True)
+
+
+def _result(iteration: int, run: str) -> dict:
+    return {"training_iteration": iteration, "run": run, "nested": {"loss": iteration / 10}}
+
+
+def _log_with_a_restore(callback, trial) -> None:
+    """Iterations 1-4, the trial fails, is restored from iteration 2's checkpoint, runs 3-5."""
+    callback.on_trial_start(0, [], trial)
+    for i in (1, 2, 3, 4):
+        callback.on_trial_result(0, [], trial, _result(i, "lost"))
+    callback.on_trial_error(0, [], trial)
+    callback.on_trial_start(0, [], trial)
+    for i in (3, 4, 5):
+        callback.on_trial_result(0, [], trial, _result(i, "went on"))
+    callback.on_trial_complete(0, [], trial)
+
+
+def test_progress_csv_keeps_the_run_that_went_on(tmp_path):
+    trial = FakeTrial(tmp_path / "trial")
+    _log_with_a_restore(ResumeSafeCSVLoggerCallback(), trial)
+    with (tmp_path / "trial" / "progress.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["training_iteration"]) for r in rows] == [1, 2, 3, 4, 5]
+    assert [r["run"] for r in rows] == ["lost", "lost", "went on", "went on", "went on"]
+    assert rows[-1]["nested/loss"] == "0.5"
+
+
+def test_result_json_keeps_the_run_that_went_on(tmp_path):
+    trial = FakeTrial(tmp_path / "trial")
+    _log_with_a_restore(ResumeSafeJsonLoggerCallback(), trial)
+    lines = (tmp_path / "trial" / "result.json").read_text().splitlines()
+    results = [json.loads(line) for line in lines]
+    assert [r["training_iteration"] for r in results] == [1, 2, 3, 4, 5]
+    assert [r["run"] for r in results][1:3] == ["lost", "went on"]
+
+
+def test_a_new_driver_trims_what_the_killed_one_wrote(tmp_path):
+    """``--resume`` after the driver died: fresh callbacks meet the old files."""
+    trial = FakeTrial(tmp_path / "trial")
+    for callback in (ResumeSafeCSVLoggerCallback(), ResumeSafeJsonLoggerCallback()):
+        for i in (1, 2, 3):
+            callback.on_trial_result(0, [], trial, _result(i, "killed"))
+    for callback in (ResumeSafeCSVLoggerCallback(), ResumeSafeJsonLoggerCallback()):
+        callback.on_trial_result(0, [], trial, _result(3, "resumed"))
+    with (tmp_path / "trial" / "progress.csv").open(newline="") as f:
+        assert [r["run"] for r in csv.DictReader(f)] == ["killed", "killed", "resumed"]
+    results = [json.loads(x) for x in (tmp_path / "trial" / "result.json").read_text().splitlines()]
+    assert [r["run"] for r in results] == ["killed", "killed", "resumed"]
+
+
+@pytest.mark.parametrize("first_redone, dropped", [(1, 3), (3, 1), (4, 0)])
+def test_drop_from_an_iteration(tmp_path, first_redone, dropped):
+    path = tmp_path / "progress.csv"
+    path.write_text("a,training_iteration\nx,1\ny,2\nz,3\n")
+    assert drop_csv_rows_from(path, first_redone) == dropped
+    assert path.read_text().splitlines()[0] == "a,training_iteration"
+    assert len(path.read_text().splitlines()) == 4 - dropped
+
+
+def test_a_json_line_cut_by_a_crash_is_dropped(tmp_path):
+    path = tmp_path / "result.json"
+    path.write_text('{"training_iteration": 1}\n{"training_iteration": 2}\n{"training_it')
+    assert drop_json_lines_from(path, 2) == 2
+    assert path.read_text() == '{"training_iteration": 1}\n'
+
+
+def test_files_without_iterations_are_left_alone(tmp_path):
+    csv_path, json_path = tmp_path / "progress.csv", tmp_path / "result.json"
+    csv_path.write_text("a,b\n1,2\n")
+    json_path.write_text('{"a": 1}\n')
+    assert drop_csv_rows_from(csv_path, 1) == 0 and drop_json_lines_from(json_path, 1) == 0
+    assert drop_csv_rows_from(tmp_path / "missing.csv", 1) == 0
+    assert csv_path.read_text() == "a,b\n1,2\n" and json_path.read_text() == '{"a": 1}\n'
