@@ -1,5 +1,5 @@
 """Finding RLlib checkpoints: an algorithm checkpoint folder, a Tune trial folder (its best
-checkpoint by success rate), or a whole sweep / experiment folder (its best trial, or every trial).
+checkpoint by its score), or a whole sweep / experiment folder (its best trial, or every trial).
 
 Checkpoint layout (RLlib new API stack)::
 
@@ -36,7 +36,7 @@ class CheckpointInfo:
     env_id: str
     env_config: dict[str, Any]
     trial: str  # the trial folder name, or "" outside Tune
-    score: float  # success rate recorded with the checkpoint (NaN if unknown)
+    score: float  # checkpoint_score recorded with the checkpoint (NaN if unknown)
 
 
 def is_algorithm_checkpoint(path: Path) -> bool:
@@ -63,7 +63,8 @@ def read_algorithm_config(checkpoint: Path) -> tuple[Any, str]:
 
 
 def _checkpoint_scores(trial_dir: Path) -> dict[str, float]:
-    """Checkpoint folder name -> success rate of the result it was saved with (from result.json)."""
+    """Checkpoint folder name -> score of the result it was saved with (from result.json): the
+    ``checkpoint_score``, or the success rate in results written before there was one."""
     scores: dict[str, float] = {}
     result_file = trial_dir / "result.json"
     if not result_file.is_file():
@@ -75,7 +76,7 @@ def _checkpoint_scores(trial_dir: Path) -> dict[str, float]:
             continue
         name = row.get("checkpoint_dir_name")
         if name:
-            value = row.get(SCORE_ATTRIBUTE)
+            value = row.get(SCORE_ATTRIBUTE, row.get("success_rate"))
             scores[name] = float(value) if isinstance(value, int | float) else math.nan
     return scores
 
@@ -107,8 +108,9 @@ def describe_checkpoint(
 
 
 def best_checkpoint_path(trial_dir: Path) -> tuple[Path, float]:
-    """(the trial's checkpoint with the highest recorded success rate, latest among ties; that
-    rate or NaN), read from the folder and ``result.json`` alone (nothing is unpickled)."""
+    """(the trial's checkpoint with the highest recorded score, latest among ties; that score
+    or NaN), read from the folder and ``result.json`` alone (nothing is unpickled). The score
+    is the training success rate with ties broken by path progress (``checkpoint_score``)."""
     candidates = sorted(p for p in trial_dir.glob("checkpoint_*") if is_algorithm_checkpoint(p))
     if not candidates:
         raise CheckpointNotFoundError(f"trial {trial_dir} has no checkpoint_* folder")
@@ -120,7 +122,7 @@ def best_checkpoint_path(trial_dir: Path) -> tuple[Path, float]:
 
 
 def best_checkpoint_of_trial(trial_dir: Path) -> CheckpointInfo:
-    """The trial's checkpoint with the highest recorded success rate (latest among ties)."""
+    """The trial's checkpoint with the highest recorded score (latest among ties)."""
     best, score = best_checkpoint_path(trial_dir)
     return describe_checkpoint(best, trial=trial_dir.name, score=score)
 
@@ -143,8 +145,8 @@ def _trial_dirs(root: Path) -> list[Path]:
 def find_checkpoints(path: str | Path, *, trials: str = "best") -> list[CheckpointInfo]:
     """Checkpoints to evaluate at ``path``.
 
-    For a sweep or experiment folder: the ``best`` trial of each algorithm (by the success rate
-    of its best checkpoint), or ``all`` trials.
+    For a sweep or experiment folder: the ``best`` trial of each algorithm (by the score of its
+    best checkpoint), or ``all`` trials.
     """
     if trials not in ("best", "all"):
         raise ValueError(f"trials must be 'best' or 'all', got '{trials}'")

@@ -7,11 +7,12 @@ iteration (NaN when none did, like RLlib's own ``episode_return_mean``). World-m
 DreamerV2 come from its learner.
 
 Each training result also gets top-level keys that are safe to rank and stop on:
-``success_rate``, ``collision_rate`` and ``episode_return_mean`` are means over the most recent
-``RECENT_EPISODES`` (100) finished episodes, whole iterations weighted by their episode counts,
-so they are defined in iterations in which no episode ended and NaN only before the first one
-(Tune ranks NaN lowest); after a restore the window starts afresh. ``node_id`` names the Ray node
-the trial ran on.
+``success_rate``, ``collision_rate``, ``progress_mean`` and ``episode_return_mean`` are means over
+the most recent ``RECENT_EPISODES`` (100) finished episodes, whole iterations weighted by their
+episode counts, so they are defined in iterations in which no episode ended and NaN only before
+the first one (Tune ranks NaN lowest); after a restore the window starts afresh.
+``checkpoint_score``, what checkpoints are ranked by, is that success rate with ties broken by
+progress. ``node_id`` names the Ray node the trial ran on.
 """
 
 from __future__ import annotations
@@ -35,8 +36,20 @@ EPISODE_METRICS = {
     "cross_track_error_m_mean": lambda o: o.mean_cross_track_error_m,
     "episode_length_mean": lambda o: float(o.length),
 }
-CARRIED_METRICS = ("success_rate", "collision_rate", "episode_return_mean")
+CARRIED_METRICS = ("success_rate", "collision_rate", "progress_mean", "episode_return_mean")
 RECENT_EPISODES = 100
+# checkpoint_score = success_rate + PROGRESS_TIE_BREAK * progress_mean: ranks by the success rate
+# (one episode in 100 moves it by 0.01, more than any progress), ties broken by path progress, so
+# that training episodes cut short (where success is impossible) still rank their checkpoints.
+PROGRESS_TIE_BREAK = 1e-3
+
+
+def checkpoint_score(success_rate: float, progress_mean: float) -> float:
+    """The value checkpoints are ranked by: success first, then progress along the path."""
+    if not math.isfinite(success_rate):
+        return math.nan
+    progress = progress_mean if math.isfinite(progress_mean) else 0.0
+    return success_rate + PROGRESS_TIE_BREAK * progress
 
 
 def episode_metric_values(outcome: EpisodeOutcome) -> dict[str, float]:
@@ -65,6 +78,9 @@ class RecentEpisodeMeans:
                     history.popleft()
             total = sum(n for _, n in history)
             result[key] = sum(v * n for v, n in history) / total if total else math.nan
+        result["checkpoint_score"] = checkpoint_score(
+            result["success_rate"], result["progress_mean"]
+        )
 
 
 class EnvMetricsCallback(RLlibCallback):

@@ -65,8 +65,9 @@ SWEEP_DIR = _installed_sweep_dir()
 BUDGETS = ("quick", "full")
 ALGORITHMS = ("dreamerv2", "ppo")
 
-# The training-result key checkpoints are ranked by (highest kept), written by the callbacks.
-SCORE_ATTRIBUTE = "success_rate"
+# The training-result key checkpoints are ranked by (highest kept), written by the callbacks:
+# the recent training success rate, ties broken by path progress (callbacks.checkpoint_score).
+SCORE_ATTRIBUTE = "checkpoint_score"
 # Result keys a sweep may stop on (Tune stops a trial when any one is reached).
 STOP_KEYS = ("training_iteration", "time_total_s", "num_env_steps_sampled_lifetime")
 

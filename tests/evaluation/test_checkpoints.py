@@ -116,3 +116,14 @@ def test_loading_a_checkpoint_runs_its_pickled_code_as_the_readme_warns(tmp_path
     readme = (Path(__file__).parents[2] / "README.md").read_text()
     evaluation = readme.split("## Evaluating checkpoints", 1)[1].split("\n## ", 1)[0]
     assert "A checkpoint is code: trust it like a script." in evaluation
+
+
+def test_checkpoint_score_is_read_before_the_success_rate(tmp_path):
+    """Training episodes cut short: success 0 everywhere, progress breaks the tie."""
+    trial = tmp_path / "t"
+    _trial(trial, {"checkpoint_000000": 0.0, "checkpoint_000001": 0.0})
+    rows = [json.loads(line) for line in (trial / "result.json").read_text().splitlines()]
+    rows[0]["checkpoint_score"], rows[1]["checkpoint_score"] = 0.0004, 0.0001
+    (trial / "result.json").write_text("\n".join(json.dumps(r) for r in rows))
+    (info,) = find_checkpoints(trial)
+    assert info.path.name == "checkpoint_000000" and info.score == 0.0004

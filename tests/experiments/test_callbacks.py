@@ -7,7 +7,11 @@ import math
 import pytest
 
 from auv_ray.envs.episode_metrics import EpisodeTally
-from auv_ray.experiments.callbacks import EnvMetricsCallback, RecentEpisodeMeans
+from auv_ray.experiments.callbacks import (
+    EnvMetricsCallback,
+    RecentEpisodeMeans,
+    checkpoint_score,
+)
 
 
 class FakeEpisode:
@@ -116,3 +120,15 @@ def test_train_result_gets_rates_and_node_id():
     result = {"env_runners": {"num_episodes": 3, "success_rate": 0.2, "collision_rate": 0.1}}
     callback.on_train_result(algorithm=None, result=result)
     assert result["success_rate"] == pytest.approx(0.2) and "node_id" in result
+
+
+def test_checkpoint_score_ranks_by_success_then_progress():
+    # one more success in 100 episodes outranks any progress
+    assert checkpoint_score(0.01, 0.0) > checkpoint_score(0.0, 1.0)
+    # with training episodes cut short success is 0 everywhere: progress decides
+    assert checkpoint_score(0.0, 0.3) > checkpoint_score(0.0, 0.1) > checkpoint_score(0.0, 0.0)
+    assert math.isnan(checkpoint_score(math.nan, 0.5))  # before the first finished episode
+    recent = RecentEpisodeMeans(episodes=10)
+    recent.update(result := _iteration(5, success_rate=0.0, progress_mean=0.2))
+    assert result["progress_mean"] == 0.2
+    assert result["checkpoint_score"] == pytest.approx(0.0002)
