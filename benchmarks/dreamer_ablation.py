@@ -20,7 +20,10 @@ Usage::
     python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
         --results-dir benchmarks/results/dreamer_ablation                              # table + PNG
 
-An arm-seed is done when ``<out>/<arm>/seed<k>/final.json`` exists; ``--resume`` skips those.
+An arm-seed is done when ``<out>/<arm>/seed<k>/final.json`` records at least ``--env-steps``;
+``--resume`` skips those. After every evaluation the arm-seed saves an exact checkpoint (replay
+included) to ``<out>/<arm>/seed<k>/checkpoint``; a child that finds one goes on from it, so an
+interrupted run, or a finished one given a larger ``--env-steps``, continues where it stopped.
 """
 
 from __future__ import annotations
@@ -118,6 +121,31 @@ ARMS = (
     _probe("probe-both", "probe with actor_grad both (mix 0.1)", {"actor_grad": "both"}),
     _probe("probe-noise", "probe + expl_noise 0.3", {"expl_noise": 0.3}),
     _probe(
+        "retnorm-entropy1e-2",
+        "probe + return normalisation + actor_entropy 1e-2",
+        {"return_normalization": True, "actor_entropy": 1e-2},
+    ),
+    _probe(
+        "retnorm-both",
+        "probe + return normalisation + actor_grad both (mix 0.1)",
+        {"return_normalization": True, "actor_grad": "both"},
+    ),
+    _probe(
+        "retnorm-reinforce",
+        "probe + return normalisation + actor_grad reinforce",
+        {"return_normalization": True, "actor_grad": "reinforce"},
+    ),
+    _probe(
+        "retnorm-horizon30",
+        "probe + return normalisation + imagination horizon 30",
+        {"return_normalization": True, "horizon_H": 30},
+    ),
+    _probe(
+        "retnorm-entropy1e-2-horizon30",
+        "probe + return normalisation + actor_entropy 1e-2 + horizon 30",
+        {"return_normalization": True, "actor_entropy": 1e-2, "horizon_H": 30},
+    ),
+    _probe(
         "probe-threshold",
         "probe, training episodes end below return −300 instead of at 300 steps",
         episodes={"min_cumulative_reward": -300.0},
@@ -160,13 +188,19 @@ def _make_env(env_config: dict):
 
 def build_config(arm: Arm, seed: int, eval_every: int):
     from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+    from auv_ray.experiments.exact_resume import ExactResumeEnvRunner
 
     training = {**CURRENT, **arm.training}
     return (
         DreamerV2Config()
         .environment(TRAIN_ENV, env_config={**OBSERVATION, **arm.episodes})
-        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=10)
-        .training(**training)
+        .env_runners(
+            num_env_runners=0,
+            num_envs_per_env_runner=1,
+            rollout_fragment_length=10,
+            env_runner_cls=ExactResumeEnvRunner,  # envs and generators in the checkpoint
+        )
+        .training(**training, store_replay_in_checkpoint=True)
         .reporting(min_sample_timesteps_per_iteration=eval_every)
         .debugging(seed=seed)
     )
@@ -229,9 +263,21 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     out.mkdir(parents=True, exist_ok=True)
     ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
     register_env(TRAIN_ENV, _make_env)
-    algo = build_config(arm, seed, args.eval_every).build_algo()
+    checkpoint = out / "checkpoint"
+    rows = _read_curve(out / "curve.csv") if checkpoint.is_dir() else []
+    if rows and rows[-1]["env_steps"] >= args.env_steps:
+        print(f"{arm.name} seed {seed}: already at {rows[-1]['env_steps']} env steps", flush=True)
+        ray.shutdown()
+        return
+    if rows:
+        from ray.rllib.algorithms.algorithm import Algorithm
+
+        algo = Algorithm.from_checkpoint(str(checkpoint.resolve()))
+        print(f"{arm.name} seed {seed}: resumed at {rows[-1]['env_steps']} env steps", flush=True)
+    else:
+        algo = build_config(arm, seed, args.eval_every).build_algo()
     eval_env = _make_env(OBSERVATION)  # the task as defined, whatever the arm trains on
-    rows, start = [], time.time()
+    start = time.time() - (rows[-1]["wall_s"] if rows else 0.0)
     try:
         while True:
             result = algo.train()
@@ -255,10 +301,12 @@ def run_arm(arm: Arm, seed: int, args) -> None:
             }
             rows.append(row)
             print(json.dumps({"arm": arm.name, "seed": seed, **row}), flush=True)
-            with (out / "curve.csv").open("w", newline="") as f:
+            with (out / "curve.csv.tmp").open("w", newline="") as f:
                 writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
                 writer.writeheader()
                 writer.writerows(rows)
+            _save(algo, checkpoint)
+            os.replace(out / "curve.csv.tmp", out / "curve.csv")  # the curve matches the save
             if final:
                 break
         summary = {
@@ -275,6 +323,31 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     finally:
         algo.stop()
         ray.shutdown()
+
+
+def _read_curve(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return [
+            {k: (int(v) if k in ("env_steps", "updates") else float(v)) for k, v in row.items()}
+            for row in csv.DictReader(f)
+        ]
+
+
+def _save(algo, checkpoint: Path) -> None:
+    """Replace ``checkpoint`` with the algorithm's state; an interrupted save leaves the old."""
+    import shutil
+
+    fresh = checkpoint.with_name(checkpoint.name + ".new")
+    shutil.rmtree(fresh, ignore_errors=True)
+    algo.save_to_path(str(fresh.resolve()))
+    old = checkpoint.with_name(checkpoint.name + ".old")
+    shutil.rmtree(old, ignore_errors=True)
+    if checkpoint.exists():
+        checkpoint.rename(old)
+    fresh.rename(checkpoint)
+    shutil.rmtree(old, ignore_errors=True)
 
 
 def prefill_statistics(replicates: int = 10) -> None:
@@ -307,6 +380,11 @@ def prefill_statistics(replicates: int = 10) -> None:
 
 
 # ---------------------------------------------------------------------- driver
+def _finished(folder: Path, env_steps: int) -> bool:
+    final = folder / "final.json"
+    return final.exists() and json.loads(final.read_text())["env_steps"] >= env_steps
+
+
 def _launch(arm: str, seed: int, args) -> int:
     log = args.out / arm / f"seed{seed}" / "log.txt"
     log.parent.mkdir(parents=True, exist_ok=True)
@@ -458,9 +536,11 @@ def main() -> None:
         (arm, seed)
         for arm in (args.arms or [a.name for a in ARMS])
         for seed in args.seeds
-        if not (args.resume and (args.out / arm / f"seed{seed}" / "final.json").exists())
+        if not (args.resume and _finished(args.out / arm / f"seed{seed}", args.env_steps))
     ]
     existing = [j for j in jobs if (args.out / j[0] / f"seed{j[1]}" / "final.json").exists()]
+    if args.resume:
+        existing = []  # unfinished or extended: their children go on from the checkpoint
     if existing:
         raise SystemExit(
             f"{len(existing)} arm-seeds already finished under {args.out}; "
