@@ -18,9 +18,9 @@ PPO's learner adapts its KL coefficient during training but RLlib does not check
 
 With ``num_env_runners=0`` the sampling env runner, the learner and the algorithm share one
 process, so train → save → restore → train gives the same env trajectories and the same losses
-as an uninterrupted run (DreamerV2 also needs ``store_replay_in_checkpoint=True``). With remote
-env runners only the local runner's state is in the checkpoint (RLlib saves no other), so their
-envs restart as before.
+as an uninterrupted run (DreamerV2 also needs ``store_replay_in_checkpoint=True``). RLlib
+checkpoints no remote env runner; :class:`PPO` here adds theirs to its own state, so PPO
+with remote runners resumes exactly too (same ``num_env_runners``).
 """
 
 from __future__ import annotations
@@ -31,10 +31,12 @@ from typing import Any
 
 import numpy as np
 import torch
+from ray.rllib.algorithms.ppo import PPO as RLlibPPO
 from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
 from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
 
 EXACT_STATE_KEY = "exact_resume"
+REMOTE_RUNNERS_KEY = "remote_env_runners_exact_resume"
 KL_COEFFS_KEY = "curr_kl_coeffs"
 _RUNNER_ATTRIBUTES = (
     "_ongoing_episodes",
@@ -121,21 +123,26 @@ class ExactResumeEnvRunner(SingleAgentEnvRunner):
         state = super().get_state(components, not_components=not_components, **kwargs)
         if components is not None or self.env is None:  # weight syncs ask for the module only
             return state
-        model = _module_model(self)
-        exact = {
-            "env": pickle.dumps(capture_env_state(self.env)),
-            "runner": pickle.dumps({name: getattr(self, name) for name in _RUNNER_ATTRIBUTES}),
-            "process_rng": process_rng_state(),
-            "module_rng": model.get_rng_state() if model is not None else None,
-        }
-        state[EXACT_STATE_KEY] = exact
+        state[EXACT_STATE_KEY] = self.get_exact_state()
         return state
 
     def set_state(self, state: dict) -> None:
         exact = state.get(EXACT_STATE_KEY)
         super().set_state({k: v for k, v in state.items() if k != EXACT_STATE_KEY})
-        if exact is None:
-            return
+        if exact is not None:
+            self.set_exact_state(exact)
+
+    def get_exact_state(self) -> dict[str, Any]:
+        """What RLlib's state leaves out: envs, ongoing episodes and random generators."""
+        model = _module_model(self)
+        return {
+            "env": pickle.dumps(capture_env_state(self.env)),
+            "runner": pickle.dumps({name: getattr(self, name) for name in _RUNNER_ATTRIBUTES}),
+            "process_rng": process_rng_state(),
+            "module_rng": model.get_rng_state() if model is not None else None,
+        }
+
+    def set_exact_state(self, exact: dict[str, Any]) -> None:
         restore_env_state(self.env, pickle.loads(exact["env"]))
         for name, value in pickle.loads(exact["runner"]).items():
             setattr(self, name, value)
@@ -143,6 +150,59 @@ class ExactResumeEnvRunner(SingleAgentEnvRunner):
         if model is not None and exact["module_rng"] is not None:
             model.set_rng_state(exact["module_rng"])
         set_process_rng_state(exact["process_rng"])
+
+
+class RemoteRunnersExactResume:
+    """Algorithm mixin: the exact states of the remote env runners in the algorithm's state.
+
+    RLlib checkpoints the local env runner only (with remote runners there is none to speak of),
+    so this adds ``{worker_index: exact state}`` of every remote :class:`ExactResumeEnvRunner`,
+    and the generators of the algorithm's own process (the local learner shuffles with them), to
+    the algorithm's own state (``state.pkl``) and hands each restored runner its own.
+    """
+
+    def get_state(self, components=None, *, not_components=None, **kwargs) -> dict:
+        state = super().get_state(components, not_components=not_components, **kwargs)
+        group = self.env_runner_group
+        if components is None and group is not None and group.num_remote_env_runners() > 0:
+            pairs = group.foreach_env_runner(
+                lambda runner: (runner.worker_index, runner.get_exact_state()),
+                local_env_runner=False,
+            )
+            # The learner's shuffling draws from this process's generators, which no local
+            # env runner captures when the remote ones sample.
+            state[REMOTE_RUNNERS_KEY] = {"runners": dict(pairs), "process_rng": process_rng_state()}
+        return state
+
+    def set_state(self, state: dict) -> None:
+        remote = state.get(REMOTE_RUNNERS_KEY)
+        super().set_state({k: v for k, v in state.items() if k != REMOTE_RUNNERS_KEY})
+        if not remote:
+            return
+        runners = remote["runners"]
+        restored = sorted(
+            self.env_runner_group.foreach_env_runner(
+                lambda runner: _set_own_exact_state(runner, runners), local_env_runner=False
+            )
+        )
+        if restored != sorted(runners):
+            raise ValueError(
+                f"the checkpoint holds remote env runners {sorted(runners)}, this algorithm has "
+                f"{restored}; restore with the same num_env_runners"
+            )
+        set_process_rng_state(remote["process_rng"])
+
+
+def _set_own_exact_state(runner: ExactResumeEnvRunner, states: dict[int, dict]) -> int:
+    if runner.worker_index in states:
+        runner.set_exact_state(states[runner.worker_index])
+    return runner.worker_index
+
+
+class PPO(RemoteRunnersExactResume, RLlibPPO):
+    """RLlib's PPO whose checkpoints also hold its remote env runners' envs and generators.
+
+    Named ``PPO`` so that trials, checkpoints and reports keep RLlib's algorithm name."""
 
 
 class ExactResumePPOLearner(PPOTorchLearner):

@@ -11,14 +11,14 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from ray.rllib.algorithms.ppo import PPO, PPOConfig
+from ray.rllib.algorithms.ppo import PPOConfig
 from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
 from auv_ray.experiments.algorithm_config import apply_plan
-from auv_ray.experiments.exact_resume import ExactResumePPOLearner
+from auv_ray.experiments.exact_resume import PPO, ExactResumePPOLearner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
 
-ALGORITHM_CLASS = PPO
+ALGORITHM_CLASS = PPO  # RLlib's PPO, its remote env runners' envs checkpointed
 
 
 def build_config(
@@ -35,6 +35,8 @@ def build_config(
                 f"unknown key '{where}.model.{key}' (allowed: DefaultModelConfig fields such as "
                 "fcnet_hiddens, fcnet_activation, vf_share_layers)"
             )
-    config = apply_plan(PPOConfig(), plan, seed=seed, search_overrides=search_overrides)
+    config = apply_plan(
+        PPOConfig(algo_class=PPO), plan, seed=seed, search_overrides=search_overrides
+    )
     config = config.training(learner_class=ExactResumePPOLearner)  # KL coefficient checkpointed
     return config.rl_module(model_config=DefaultModelConfig(**plan.model))

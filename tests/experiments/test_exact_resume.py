@@ -1,15 +1,16 @@
 """Exact resume: train → save → restore → train equals an uninterrupted run, step by step.
 
 Slow tier (starts Ray). PPO and nano DreamerV2 on PathFollowing-v0 (dense observation), sampled in
-the trial's process (``num_env_runners=0``). The checkpoint is taken mid-episode. Every sampled
-chunk is reduced to digests of its observations, actions and rewards (and of each env's RNG), and
-the two continuations must agree on these and on every loss of every iteration; without the
-exact state the env trajectories differ.
+the trial's process (``num_env_runners=0``), and PPO with two remote env runners. The checkpoint
+is taken mid-episode. Every sampled chunk is reduced to digests of its observations, actions and
+rewards (and of each env's RNG), and the two continuations must agree on these and on every loss
+of every iteration; without the exact state the env trajectories differ.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -25,6 +26,8 @@ from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.experiments.environments import register_experiment_env
 from auv_ray.experiments.exact_resume import (
     EXACT_STATE_KEY,
+    PPO,
+    REMOTE_RUNNERS_KEY,
     ExactResumeEnvRunner,
     ExactResumePPOLearner,
 )
@@ -65,6 +68,8 @@ class TrajectoryDigest(RLlibCallback):
 @pytest.fixture(scope="module", autouse=True)
 def ray_session():
     torch.set_num_threads(1)
+    # Remote env runners cannot import this test module: ship its callback class by value.
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     ray.init(num_cpus=2, include_dashboard=False)
     register_experiment_env(ENV)
     yield
@@ -84,7 +89,7 @@ def _common(config, env_config=ENV_CONFIG):
 
 def ppo_config():
     return _common(
-        PPOConfig()
+        PPOConfig(algo_class=PPO)
         .training(
             train_batch_size_per_learner=128,
             minibatch_size=32,
@@ -140,7 +145,12 @@ def _continuations(config, tmp_path):
     try:
         for _ in range(ITERATIONS_BEFORE):
             algo.train()
-        assert not algo.env_runner._ongoing_episodes[0].is_done, "checkpoint not mid-episode"
+        group = algo.env_runner_group  # the remote runners sample when there are any
+        done = group.foreach_env_runner(
+            lambda r: r._ongoing_episodes[0].is_done,
+            local_env_runner=group.num_remote_env_runners() == 0,
+        )
+        assert done and not any(done), "checkpoint not mid-episode"
         path = algo.save_to_path(str(tmp_path / "checkpoint"))
         straight = [_comparable(algo.train()) for _ in range(ITERATIONS_AFTER)]
     finally:
@@ -177,6 +187,24 @@ def test_ppo_resumes_exactly_and_would_not_without_the_exact_state(tmp_path):
         fresh.set_state(state)
         control.stop()
         control = fresh
+        diverged = _comparable(control.train())
+    finally:
+        control.stop()
+    assert diverged["env_runners/digest_obs"] != straight[0]["env_runners/digest_obs"]
+
+
+def test_ppo_with_remote_env_runners_resumes_exactly(tmp_path):
+    """Two remote env runners (PPO at ``full``): their envs and generators are in the checkpoint."""
+    config = ppo_config().env_runners(num_env_runners=2)
+    path, straight, resumed = _continuations(config, tmp_path)
+    _assert_identical(straight, resumed)
+    control = Algorithm.from_checkpoint(path)
+    try:
+        state = control.get_state()
+        assert sorted(state.pop(REMOTE_RUNNERS_KEY)["runners"]) == [1, 2]
+        control.stop()
+        control = config.build_algo()
+        control.set_state(state)
         diverged = _comparable(control.train())
     finally:
         control.stop()
