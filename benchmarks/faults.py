@@ -190,11 +190,16 @@ def fault_kill_trial_worker(folder: Path) -> dict:
     sweep.start()
     sweep.wait_for(lambda: len(sweep.iterations()) >= CHECKPOINT_EVERY + 1, "3 iterations")
     time.sleep(ITERATION_S / 2)  # mid-iteration
-    last = max(sweep.iterations())
     workers = tagged_processes(sweep.tag, "ray::PPO")
     for pid in workers:
         _kill(pid)
-    recover_s = sweep.wait_for(lambda: len(sweep.iterations()) > last, "the next iteration")
+    killed = time.monotonic()
+    # The driver writes the dead worker's last results a moment later; the rows stay until the
+    # restored trial's first result replaces the redone ones.
+    time.sleep(1.0)
+    last = max(sweep.iterations())
+    sweep.wait_for(lambda: max(sweep.iterations() or [0]) > last, "the next iteration")
+    recover_s = time.monotonic() - killed
     code = sweep.wait()
     iterations = sweep.iterations()
     restored_from = sweep.restored_from()
@@ -213,9 +218,9 @@ def fault_kill_driver(folder: Path) -> dict:
     sweep.start()
     sweep.wait_for(lambda: len(sweep.iterations()) >= CHECKPOINT_EVERY + 1, "3 iterations")
     time.sleep(ITERATION_S / 2)
-    last = max(sweep.iterations())
     os.kill(sweep.proc.pid, signal.SIGKILL)
     sweep.kill_all()  # the driver's local Ray dies with the machine it ran on
+    last = max(sweep.iterations())
     started = time.monotonic()
     sweep.start("--resume")
     sweep.wait_for(lambda: max(sweep.iterations() or [0]) > last, "a new iteration after --resume")
@@ -270,9 +275,12 @@ def fault_corrupted_checkpoint(folder: Path) -> dict:
     os.kill(sweep.proc.pid, signal.SIGKILL)
     sweep.kill_all()
     last = max(sweep.iterations())
-    latest = sorted(sweep.trial().glob("checkpoint_*"))[-1]
-    for pickle_file in latest.rglob("*.pkl"):
-        pickle_file.write_bytes(b"corrupted")
+    # Corrupt every checkpoint on disk: the experiment state Tune resumes from names the latest
+    # one it had recorded when the driver died, which need not be the newest folder.
+    checkpoints = sorted(sweep.trial().glob("checkpoint_*"))
+    for checkpoint in checkpoints:
+        for pickle_file in checkpoint.rglob("*.pkl"):
+            pickle_file.write_bytes(b"corrupted")
     sweep.start("--resume")
     code = sweep.wait()
     restored_from = sweep.restored_from()
@@ -286,7 +294,7 @@ def fault_corrupted_checkpoint(folder: Path) -> dict:
         f"resumed from iteration {restored_from}" if resumed else f"the trial errored ({reason})"
     )
     return {
-        "fault": "corrupted latest checkpoint, then `--resume`",
+        "fault": f"corrupted checkpoints (all {len(checkpoints)} on disk), then `--resume`",
         "happens": f"{outcome}; exit {code}",
         "lost": (
             f"{last - restored_from} iteration(s) redone"

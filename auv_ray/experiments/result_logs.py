@@ -6,8 +6,10 @@ own CSV and JSON loggers append, so ``progress.csv`` and ``result.json`` then ho
 iterations twice: once from the run that was lost, once from the run that went on. The loggers
 here are Tune's, except that before a reopened file receives its first result they drop the rows
 of that result's iteration and every later one, so each file holds the run that went on, one row
-per ``training_iteration``. (TensorBoard event files cannot be rewritten; TensorBoard shows a
-redone step as a second point at the same x.)
+per ``training_iteration``. Tune's CSV logger also writes the rows after a restore under the old
+header even when their keys differ (a restored trial reports one key more), which shifts every
+column after it; ours widens the header instead. (TensorBoard event files cannot be rewritten;
+TensorBoard shows a redone step as a second point at the same x.)
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 
 from ray.air.constants import EXPR_PROGRESS_FILE, EXPR_RESULT_FILE
 from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
+from ray.tune.utils import flatten_dict
 
 ITERATION_KEY = "training_iteration"
 
@@ -82,20 +85,54 @@ def drop_json_lines_from(path: Path, first_redone: int) -> int:
     return len(lines) - len(kept)
 
 
+def _csv_header(path: Path) -> list[str]:
+    if not path.exists() or path.stat().st_size == 0:
+        return []
+    with path.open(newline="") as f:
+        return next(csv.reader(f), [])
+
+
+def widen_csv_header(path: Path, fields: list[str]) -> None:
+    """Rewrite ``path`` with header ``fields`` (a superset of its own), old rows padded blank."""
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fields)
+    writer.writeheader()
+    writer.writerows(rows)
+    _replace_text(path, text.getvalue())
+
+
 class ResumeSafeCSVLoggerCallback(CSVLoggerCallback):
-    """Tune's ``progress.csv`` logger, one row per iteration across restores."""
+    """Tune's ``progress.csv`` logger, one row per iteration across restores, every row under
+    its own header: a result with keys the header lacks (a restored trial reports one more
+    than it did before) widens the header instead of shifting the row's columns, and a key a
+    result lacks is left blank."""
 
     def log_trial_result(self, iteration: int, trial, result: dict) -> None:
+        path = Path(trial.local_path, EXPR_PROGRESS_FILE)
         if trial not in self._trial_files:
             self._setup_trial(trial)
             first = _iteration(result.get(ITERATION_KEY))
-            path = Path(trial.local_path, EXPR_PROGRESS_FILE)
             if first is not None and path.exists():
                 self._trial_files[trial].close()
                 drop_csv_rows_from(path, first)
-                self._trial_continue[trial] = path.stat().st_size > 0
                 self._trial_files[trial] = path.open("at")
-        super().log_trial_result(iteration, trial, result)
+        row = flatten_dict({k: v for k, v in result.items() if k != "config"}, delimiter="/")
+        writer = self._trial_csv[trial]
+        header = list(writer.fieldnames) if writer is not None else _csv_header(path)
+        fields = header + [k for k in row if k not in header]
+        if writer is None or fields != header:
+            self._trial_files[trial].close()
+            if header and fields != header:
+                widen_csv_header(path, fields)
+            self._trial_files[trial] = path.open("at", newline="")
+            writer = csv.DictWriter(self._trial_files[trial], fields, restval="")
+            if not header:
+                writer.writeheader()
+            self._trial_csv[trial] = writer
+        writer.writerow(row)
+        self._trial_files[trial].flush()
 
 
 class ResumeSafeJsonLoggerCallback(JsonLoggerCallback):

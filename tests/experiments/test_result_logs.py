@@ -102,3 +102,18 @@ def test_files_without_iterations_are_left_alone(tmp_path):
     assert drop_csv_rows_from(csv_path, 1) == 0 and drop_json_lines_from(json_path, 1) == 0
     assert drop_csv_rows_from(tmp_path / "missing.csv", 1) == 0
     assert csv_path.read_text() == "a,b\n1,2\n" and json_path.read_text() == '{"a": 1}\n'
+
+
+def test_a_restored_trial_with_one_key_more_widens_the_header(tmp_path):
+    """Tune's logger wrote such rows under the old header, shifting every column after it."""
+    trial = FakeTrial(tmp_path / "trial")
+    callback = ResumeSafeCSVLoggerCallback()
+    callback.on_trial_result(0, [], trial, {"training_iteration": 1, "success_rate": 0.5})
+    callback.on_trial_error(0, [], trial)
+    restored = {"training_iteration": 2, "restored_key": 7, "success_rate": 0.75}
+    callback.on_trial_result(0, [], trial, restored)
+    callback.on_trial_result(0, [], trial, {"training_iteration": 3, "success_rate": 1.0})
+    with (tmp_path / "trial" / "progress.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["success_rate"] for r in rows] == ["0.5", "0.75", "1.0"]
+    assert [r["restored_key"] for r in rows] == ["", "7", ""]
