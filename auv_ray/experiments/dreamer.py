@@ -9,18 +9,21 @@ from __future__ import annotations
 
 from typing import Any
 
-from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config
+from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.experiments.algorithm_config import apply_plan
 from auv_ray.experiments.sweeps import ExperimentPlan
+from auv_ray.experiments.trial_algorithms import DreamerV2
 
-ALGORITHM_CLASS = DreamerV2
+ALGORITHM_CLASS = DreamerV2  # ours, corrupt checkpoints skipped (trial_algorithms)
 
 
 def build_config(
     plan: ExperimentPlan, *, seed: Any, search_overrides: dict[str, Any] | None = None
 ) -> DreamerV2Config:
     """A ``DreamerV2Config`` for ``plan`` (``seed`` and overrides may be Tune search objects)."""
-    config = apply_plan(DreamerV2Config(), plan, seed=seed, search_overrides=search_overrides)
+    config = apply_plan(
+        DreamerV2Config(algo_class=DreamerV2), plan, seed=seed, search_overrides=search_overrides
+    )
     if plan.model:
         config = config.rl_module(model_config=dict(plan.model))
     return config

@@ -19,8 +19,9 @@ PPO's learner adapts its KL coefficient during training but RLlib does not check
 With ``num_env_runners=0`` the sampling env runner, the learner and the algorithm share one
 process, so train → save → restore → train gives the same env trajectories and the same losses
 as an uninterrupted run (DreamerV2 also needs ``store_replay_in_checkpoint=True``). RLlib
-checkpoints no remote env runner; :class:`PPO` here adds theirs to its own state, so PPO
-with remote runners resumes exactly too (same ``num_env_runners``).
+checkpoints no remote env runner; :class:`RemoteRunnersExactResume` (mixed into the sweeps'
+PPO, ``trial_algorithms``) adds theirs to the algorithm's own state, so PPO with remote runners
+resumes exactly too (same ``num_env_runners``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,6 @@ from typing import Any
 
 import numpy as np
 import torch
-from ray.rllib.algorithms.ppo import PPO as RLlibPPO
 from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
 from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
 
@@ -197,12 +197,6 @@ def _set_own_exact_state(runner: ExactResumeEnvRunner, states: dict[int, dict]) 
     if runner.worker_index in states:
         runner.set_exact_state(states[runner.worker_index])
     return runner.worker_index
-
-
-class PPO(RemoteRunnersExactResume, RLlibPPO):
-    """RLlib's PPO whose checkpoints also hold its remote env runners' envs and generators.
-
-    Named ``PPO`` so that trials, checkpoints and reports keep RLlib's algorithm name."""
 
 
 class ExactResumePPOLearner(PPOTorchLearner):

@@ -15,10 +15,11 @@ from ray.rllib.algorithms.ppo import PPOConfig
 from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
 from auv_ray.experiments.algorithm_config import apply_plan
-from auv_ray.experiments.exact_resume import PPO, ExactResumePPOLearner
+from auv_ray.experiments.exact_resume import ExactResumePPOLearner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
+from auv_ray.experiments.trial_algorithms import PPO
 
-ALGORITHM_CLASS = PPO  # RLlib's PPO, its remote env runners' envs checkpointed
+ALGORITHM_CLASS = PPO  # RLlib's, remote runners' envs checkpointed, corrupt checkpoints skipped
 
 
 def build_config(

@@ -26,11 +26,11 @@ from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.experiments.environments import register_experiment_env
 from auv_ray.experiments.exact_resume import (
     EXACT_STATE_KEY,
-    PPO,
     REMOTE_RUNNERS_KEY,
     ExactResumeEnvRunner,
     ExactResumePPOLearner,
 )
+from auv_ray.experiments.trial_algorithms import PPO
 
 pytestmark = pytest.mark.slow
 
