@@ -10,7 +10,8 @@
 3. an env that raises on step (the sweeps' ``fault_injection`` option);
 4. a burst of non-finite DreamerV2 losses (NaN rewards in the sampled batches): skipped and
    counted, the weights stay finite;
-5. a corrupted latest checkpoint met by ``--resume``;
+5. corrupted checkpoints met by ``--resume``: all but the oldest (the trial goes on from the
+   oldest) and all of them (one error naming the checkpoint);
 6. an env fuzz run: random and extreme actions over every registered id.
 
 and prints a Markdown table (fault, what happens, what is lost). Every sweep is a one-seed PPO
@@ -265,43 +266,60 @@ def fault_env_raises(folder: Path) -> dict:
     }
 
 
-def fault_corrupted_checkpoint(folder: Path) -> dict:
-    sweep = Sweep(folder, _sweep(folder, "corrupt"))
-    sweep.start()
-    sweep.wait_for(
-        lambda: len(list((sweep.trial() or folder).glob("checkpoint_*"))) >= 2, "2 checkpoints"
-    )
-    time.sleep(ITERATION_S / 2)
-    os.kill(sweep.proc.pid, signal.SIGKILL)
-    sweep.kill_all()
-    last = max(sweep.iterations())
-    # Corrupt every checkpoint on disk: the experiment state Tune resumes from names the latest
-    # one it had recorded when the driver died, which need not be the newest folder.
-    checkpoints = sorted(sweep.trial().glob("checkpoint_*"))
+def _corrupt(checkpoints: list[Path]) -> None:
     for checkpoint in checkpoints:
         for pickle_file in checkpoint.rglob("*.pkl"):
             pickle_file.write_bytes(b"corrupted")
+
+
+def _corrupted_checkpoint_run(folder: Path, name: str, keep_oldest: bool) -> dict:
+    """Kill the driver once it has recorded 2 checkpoints, corrupt checkpoints, ``--resume``."""
+
+    def edit(raw):
+        raw["budgets"]["quick"]["stop"] = {"training_iteration": 3 * CHECKPOINT_EVERY + 4}
+
+    sweep = Sweep(folder, _sweep(folder, name, edit))
+    sweep.start()
+    # One checkpoint interval past the second checkpoint: Tune's experiment state (what
+    # --resume reads) has recorded it by then.
+    sweep.wait_for(
+        lambda: max(sweep.iterations() or [0]) >= 3 * CHECKPOINT_EVERY, "3 checkpoint intervals"
+    )
+    os.kill(sweep.proc.pid, signal.SIGKILL)
+    sweep.kill_all()
+    last = max(sweep.iterations())
+    checkpoints = sorted(sweep.trial().glob("checkpoint_*"))
+    corrupted = checkpoints[1:] if keep_oldest else checkpoints
+    _corrupt(corrupted)
+    log_start = sweep.log.stat().st_size
     sweep.start("--resume")
     code = sweep.wait()
+    resumed_log = sweep.log.read_text()[log_start:]
     restored_from = sweep.restored_from()
+    fell_back = "the trial goes on from the earlier" in resumed_log
     error_files = list(sweep.trial().glob("error*.txt"))
     reason = ""
     if error_files:
         lines = [ln for ln in error_files[0].read_text().splitlines() if ln.strip()]
-        reason = lines[-1][:160] if lines else ""
-    resumed = restored_from is not None
-    outcome = (
-        f"resumed from iteration {restored_from}" if resumed else f"the trial errored ({reason})"
-    )
-    return {
-        "fault": f"corrupted checkpoints (all {len(checkpoints)} on disk), then `--resume`",
-        "happens": f"{outcome}; exit {code}",
-        "lost": (
-            f"{last - restored_from} iteration(s) redone"
-            if resumed
-            else "the trial: restore it from an earlier checkpoint by hand"
-        ),
-    }
+        reason = lines[-1].split(": ", 1)[-1][:200] if lines else ""
+    what = f"{len(corrupted)} of {len(checkpoints)} checkpoints corrupted"
+    what += " (all but the oldest)" if keep_oldest else " (all)"
+    if restored_from is not None:
+        how = "from the oldest, with a warning naming the corrupt one" if fell_back else ""
+        happens = f"the trial resumed from iteration {restored_from} {how}; exit {code}"
+        lost = f"{last - restored_from} iteration(s) redone"
+    else:
+        happens = f"the trial ends with one error: {reason}; exit {code}"
+        lost = "nothing saved; the trial cannot continue (start it again)"
+    return {"fault": f"{what}, then `--resume`", "happens": happens, "lost": lost}
+
+
+def fault_corrupted_checkpoint(folder: Path) -> dict:
+    return _corrupted_checkpoint_run(folder, "corrupt", keep_oldest=True)
+
+
+def fault_corrupted_all_checkpoints(folder: Path) -> dict:
+    return _corrupted_checkpoint_run(folder, "corrupt_all", keep_oldest=False)
 
 
 def fault_nonfinite_burst(folder: Path, burst: int = 5) -> dict:
@@ -411,6 +429,7 @@ FAULTS = {
     "env_raises": fault_env_raises,
     "nonfinite": fault_nonfinite_burst,
     "corrupt_checkpoint": fault_corrupted_checkpoint,
+    "corrupt_all": fault_corrupted_all_checkpoints,
     "fuzz": fault_env_fuzz,
 }
 
