@@ -2,7 +2,8 @@
 
 - :class:`PPO`: RLlib's PPO whose checkpoints also hold its remote env runners' envs and
   generators (``exact_resume``), falling back to an earlier checkpoint when one is corrupted.
-- :class:`DreamerV2`: ours (``auv_ray.algorithms.dreamerv2``) with the same fallback.
+- :class:`DreamerV2`: ours (``auv_ray.algorithms.dreamerv2``) with the same two additions (the
+  sweeps sample DreamerV2 in the trial's process, where its runner's state is checkpointed anyway).
 """
 
 from __future__ import annotations
@@ -18,5 +19,5 @@ class PPO(EarlierCheckpointOnFailure, RemoteRunnersExactResume, RLlibPPO):
     """RLlib's PPO, resumed exactly with remote env runners, robust to a corrupt checkpoint."""
 
 
-class DreamerV2(EarlierCheckpointOnFailure, DreamerV2Algorithm):
-    """auv_ray's DreamerV2, robust to a corrupt checkpoint."""
+class DreamerV2(EarlierCheckpointOnFailure, RemoteRunnersExactResume, DreamerV2Algorithm):
+    """auv_ray's DreamerV2, remote env runners checkpointed, robust to a corrupt checkpoint."""
