@@ -27,8 +27,10 @@ algorithms:
       horizon_H: 15
       gamma: 0.99             # official 0.99; the thesis's 0.995 circled at full rudder (0 %)
       reward_transform: tanh  # official clip_rewards: tanh (thesis eq. 3.14)
-      actor_entropy: 3.0e-3   # official 2e-3 (DMC 1e-4, which did as well on seed 0)
-      return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
+      # official 2e-3 (DMC 1e-4). With 3e-3, 1 of 3 seeds idled at zero thrust; with 1e-2 that
+      # seed left the idling between 9 k and 11 k env steps and all 3 reached 100 % by 11 k.
+      actor_entropy: 1.0e-2
+      return_normalization: true  # DreamerV3 eq. 7, off in V2: returns on one scale for the entropy
       world_model_lr: 3.0e-4  # DMC learning rates (official dmc_proprio)
       actor_lr: 8.0e-5
       critic_lr: 8.0e-5
@@ -68,6 +70,10 @@ budgets:
     stop: {time_total_s: 420, num_env_steps_sampled_lifetime: 500000}
     checkpoint: {frequency: 2}
     algorithms:
+      dreamerv2:
+        # ~5 k env steps: entropy 3e-3 learns seed 0 by then (100 % at 5-6 k), 1e-2 only by 7 k.
+        # 3e-3 idles on some seeds (1 of 3), which the full budget's 1e-2 does not.
+        training: {actor_entropy: 3.0e-3}
       ppo:
         stop: {time_total_s: 240}
   full:
