@@ -26,6 +26,7 @@ resumes exactly too (same ``num_env_runners``).
 
 from __future__ import annotations
 
+import logging
 import pickle
 import random
 from typing import Any
@@ -34,6 +35,8 @@ import numpy as np
 import torch
 from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
 from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
+
+logger = logging.getLogger(__name__)
 
 EXACT_STATE_KEY = "exact_resume"
 REMOTE_RUNNERS_KEY = "remote_env_runners_exact_resume"
@@ -185,10 +188,12 @@ class RemoteRunnersExactResume:
                 lambda runner: _set_own_exact_state(runner, runners), local_env_runner=False
             )
         )
-        if restored != sorted(runners):
-            raise ValueError(
-                f"the checkpoint holds remote env runners {sorted(runners)}, this algorithm has "
-                f"{restored}; restore with the same num_env_runners"
+        if restored != sorted(runners):  # e.g. another num_env_runners, or a runner was down
+            logger.warning(
+                "the checkpoint holds the envs of remote env runners %s, this algorithm has %s: "
+                "runners without a saved state start new episodes; the run is not exact",
+                sorted(runners),
+                restored,
             )
         set_process_rng_state(remote["process_rng"])
 
