@@ -264,6 +264,9 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
     register_env(TRAIN_ENV, _make_env)
     checkpoint = out / "checkpoint"
+    interrupted_swap = checkpoint.with_name(checkpoint.name + ".old")  # see _save
+    if not checkpoint.is_dir() and interrupted_swap.is_dir():
+        interrupted_swap.rename(checkpoint)
     rows = _read_curve(out / "curve.csv") if checkpoint.is_dir() else []
     if rows and rows[-1]["env_steps"] >= args.env_steps:
         print(f"{arm.name} seed {seed}: already at {rows[-1]['env_steps']} env steps", flush=True)
