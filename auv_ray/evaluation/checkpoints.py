@@ -9,13 +9,13 @@ Checkpoint layout (RLlib new API stack)::
 
 from __future__ import annotations
 
-import json
 import math
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from auv_ray.experiments.checkpoint_fallback import results_by_checkpoint
 from auv_ray.experiments.sweeps import SCORE_ATTRIBUTE
 
 MODULE_SUBDIR = Path("learner_group") / "learner" / "rl_module" / "default_policy"
@@ -66,18 +66,9 @@ def _checkpoint_scores(trial_dir: Path) -> dict[str, float]:
     """Checkpoint folder name -> score of the result it was saved with (from result.json): the
     ``checkpoint_score``, or the success rate in results written before there was one."""
     scores: dict[str, float] = {}
-    result_file = trial_dir / "result.json"
-    if not result_file.is_file():
-        return scores
-    for line in result_file.read_text().splitlines():
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        name = row.get("checkpoint_dir_name")
-        if name:
-            value = row.get(SCORE_ATTRIBUTE, row.get("success_rate"))
-            scores[name] = float(value) if isinstance(value, int | float) else math.nan
+    for name, row in results_by_checkpoint(trial_dir).items():
+        value = row.get(SCORE_ATTRIBUTE, row.get("success_rate"))
+        scores[name] = float(value) if isinstance(value, int | float) else math.nan
     return scores
 
 

@@ -37,19 +37,26 @@ def earlier_checkpoints(checkpoint_dir: Path) -> list[Path]:
     return sorted(siblings, reverse=True)
 
 
-def recorded_total_time_s(checkpoint_dir: Path) -> float:
-    """``time_total_s`` of the result the checkpoint was saved with (``result.json``), or NaN."""
-    result_file = checkpoint_dir.parent / "result.json"
+def results_by_checkpoint(trial_dir: Path) -> dict[str, dict]:
+    """Checkpoint folder name -> the result it was saved with, read from ``result.json``."""
+    result_file = Path(trial_dir) / "result.json"
     if not result_file.is_file():
-        return math.nan
+        return {}
+    results = {}
     for line in result_file.read_text().splitlines():
         try:
             row = json.loads(line)
         except json.JSONDecodeError:
             continue
-        if row.get("checkpoint_dir_name") == checkpoint_dir.name:
-            return float(row.get("time_total_s", math.nan))
-    return math.nan
+        if isinstance(row, dict) and row.get("checkpoint_dir_name"):
+            results[row["checkpoint_dir_name"]] = row
+    return results
+
+
+def recorded_total_time_s(checkpoint_dir: Path) -> float:
+    """``time_total_s`` of the result the checkpoint was saved with (``result.json``), or NaN."""
+    row = results_by_checkpoint(checkpoint_dir.parent).get(checkpoint_dir.name, {})
+    return float(row.get("time_total_s", math.nan))
 
 
 def _describe(error: BaseException) -> str:

@@ -115,9 +115,8 @@ class ResumeSafeCSVLoggerCallback(CSVLoggerCallback):
             self._setup_trial(trial)
             first = _iteration(result.get(ITERATION_KEY))
             if first is not None and path.exists():
-                self._trial_files[trial].close()
+                self._trial_files[trial].close()  # reopened below, after the trim
                 drop_csv_rows_from(path, first)
-                self._trial_files[trial] = path.open("at")
         row = flatten_dict({k: v for k, v in result.items() if k != "config"}, delimiter="/")
         writer = self._trial_csv[trial]
         header = list(writer.fieldnames) if writer is not None else _csv_header(path)
