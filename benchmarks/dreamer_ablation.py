@@ -1,6 +1,8 @@
-"""Which settings let DreamerV2 learn auv_ray/PathFollowing-v0: arms side by side, one budget.
+"""Which settings let DreamerV2 learn the vessel tasks: arms side by side, one budget.
 
-Every arm trains DreamerV2 (``small`` model, dense observation, one process and one CPU per arm)
+Every arm trains DreamerV2 (``small`` model, one process and one CPU per arm) on ``--task``:
+``path_following`` (auv_ray/PathFollowing-v0, the 7 dense features) or ``moving_obstacles``
+(auv_ray/MovingObstacles-v0, the flat vector observation PPO gets: dense + pooled rangefinder),
 for the same number of env steps (prefill included) and the same training seeds, and is evaluated
 greedily every ``--eval-every`` env steps on held-out seeds (``EVAL_SEED`` + i, never used in
 training) on the task as defined (2000-step limit, −2000 return threshold), whatever the arm's
@@ -17,6 +19,8 @@ Usage::
     python benchmarks/dreamer_ablation.py --out results/ablation --arms current probe  # some
     python benchmarks/dreamer_ablation.py --out results/ablation --resume              # skip done
     python benchmarks/dreamer_ablation.py --prefill-stats                                # data
+    python benchmarks/dreamer_ablation.py --task moving_obstacles --out results/mo \
+        --arms retnorm-entropy1e-2 --seeds 0 1 --env-steps 49000 --wide-eval-at 11010 25010
     python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
         --results-dir benchmarks/results/dreamer_ablation                              # table + PNG
 
@@ -24,12 +28,15 @@ An arm-seed is done when ``<out>/<arm>/seed<k>/final.json`` records at least ``-
 ``--resume`` skips those. After every evaluation the arm-seed saves an exact checkpoint (replay
 included) to ``<out>/<arm>/seed<k>/checkpoint``; a child that finds one goes on from it, so an
 interrupted run, or a finished one given a larger ``--env-steps``, continues where it stopped.
+Evaluations at the env steps listed in ``--wide-eval-at`` (and the last one) use
+``--final-episodes`` episodes instead of ``--eval-episodes``.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import logging
 import math
@@ -48,9 +55,25 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import numpy as np  # noqa: E402
 
-PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
-TRAIN_ENV = "auv_ray/PathFollowing-v0-ablation-train"
-OBSERVATION = {"observation": {"image": False}}  # the 7 dense features
+
+@dataclass(frozen=True)
+class Task:
+    env_id: str
+    env_config: dict  # the observation; the task itself is as registered
+
+    @property
+    def train_env(self) -> str:
+        """The id under which the training env (with the arm's episode limits) is registered."""
+        return f"{self.env_id}-ablation-train"
+
+
+TASKS = {
+    "path_following": Task("auv_ray/PathFollowing-v0", {"observation": {"image": False}}),
+    "moving_obstacles": Task(
+        "auv_ray/MovingObstacles-v0",
+        {"observation": {"image": False, "lidar": False, "vector": True}},
+    ),
+}
 EVAL_SEED = 500_000  # evaluation episode i uses seed EVAL_SEED + i
 HEADING_FEATURE = 4  # dense index of the heading error to the look-ahead point, scaled by 1/π
 SMALL_HEADING_RAD, LARGE_HEADING_RAD = math.pi / 4, math.pi / 2
@@ -158,6 +181,7 @@ CURVE_COLUMNS = (
     "env_steps",
     "wall_s",
     "updates",
+    "eval_episodes",
     "eval_success_rate",
     "eval_return_mean",
     "entropy_dim0",
@@ -167,6 +191,7 @@ CURVE_COLUMNS = (
     "train_episode_return_mean",
     "wm_loss",
 )
+INT_COLUMNS = ("env_steps", "updates", "eval_episodes")
 #: The four panels of curves.png.
 CURVE_KEYS = ("eval_success_rate", "eval_return_mean", "thrust_small_heading", "entropy_dim0")
 CURVE_TITLES = (
@@ -178,22 +203,22 @@ CURVE_TITLES = (
 
 
 # ---------------------------------------------------------------------- one arm (subprocess)
-def _make_env(env_config: dict):
+def _make_env(env_id: str, env_config: dict):
     import gymnasium as gym
 
     import auv_ray.envs  # noqa: F401  (registers the auv_ray/* ids)
 
-    return gym.make(PATH_FOLLOWING, config=dict(env_config))
+    return gym.make(env_id, config=dict(env_config))
 
 
-def build_config(arm: Arm, seed: int, eval_every: int):
+def build_config(arm: Arm, seed: int, eval_every: int, task: Task):
     from auv_ray.algorithms.dreamerv2 import DreamerV2Config
     from auv_ray.experiments.exact_resume import ExactResumeEnvRunner
 
     training = {**CURRENT, **arm.training}
     return (
         DreamerV2Config()
-        .environment(TRAIN_ENV, env_config={**OBSERVATION, **arm.episodes})
+        .environment(task.train_env, env_config={**task.env_config, **arm.episodes})
         .env_runners(
             num_env_runners=0,
             num_envs_per_env_runner=1,
@@ -232,7 +257,12 @@ def replay_diagnostics(algo, num_windows: int = 32, length: int = 32) -> dict:
     model = algo.learner_group._learner.module[DEFAULT_MODULE_ID].unwrapped().model
     generator = torch.Generator().manual_seed(0)
     with torch.no_grad():
-        obs = {k: torch.as_tensor(v) for k, v in sample["obs"].items()}
+        if isinstance(sample["obs"], dict):
+            obs = {k: torch.as_tensor(v) for k, v in sample["obs"].items()}
+            dense = sample["obs"]["dense"]
+        else:  # the flat vector observation: the dense features come first
+            obs = model._obs_dict(torch.as_tensor(sample["obs"]))
+            dense = sample["obs"]
         post = model.world_model.observe(
             obs,
             torch.as_tensor(sample["prev_actions"]),
@@ -242,7 +272,7 @@ def replay_diagnostics(algo, num_windows: int = 32, length: int = 32) -> dict:
         dist = model.actor.dist(model.actor(post["features"]))
         entropy = dist.entropy_per_dim().flatten(0, 1).mean(0).numpy()
         thrust = ((dist.mode()[..., 0] + 1.0) / 2.0).flatten().numpy()
-    heading = np.abs(sample["obs"]["dense"][..., HEADING_FEATURE].reshape(-1) * math.pi)
+    heading = np.abs(dense[..., HEADING_FEATURE].reshape(-1) * math.pi)
     small, large = heading < SMALL_HEADING_RAD, heading > LARGE_HEADING_RAD
     return {
         "entropy_dim0": float(entropy[0]),
@@ -259,10 +289,11 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     from ray.tune import register_env
 
     torch.set_num_threads(1)
+    task = TASKS[args.task]
     out = args.out / arm.name / f"seed{seed}"
     out.mkdir(parents=True, exist_ok=True)
     ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
-    register_env(TRAIN_ENV, _make_env)
+    register_env(task.train_env, functools.partial(_make_env, task.env_id))
     checkpoint = out / "checkpoint"
     interrupted_swap = checkpoint.with_name(checkpoint.name + ".old")  # see _save
     if not checkpoint.is_dir() and interrupted_swap.is_dir():
@@ -278,8 +309,9 @@ def run_arm(arm: Arm, seed: int, args) -> None:
         algo = Algorithm.from_checkpoint(str(checkpoint.resolve()))
         print(f"{arm.name} seed {seed}: resumed at {rows[-1]['env_steps']} env steps", flush=True)
     else:
-        algo = build_config(arm, seed, args.eval_every).build_algo()
-    eval_env = _make_env(OBSERVATION)  # the task as defined, whatever the arm trains on
+        algo = build_config(arm, seed, args.eval_every, task).build_algo()
+    # The task as defined, whatever the arm trains on.
+    eval_env = _make_env(task.env_id, task.env_config)
     start = time.time() - (rows[-1]["wall_s"] if rows else 0.0)
     try:
         while True:
@@ -287,13 +319,15 @@ def run_arm(arm: Arm, seed: int, args) -> None:
             env_steps = int(result["num_env_steps_total"])
             module = algo.get_module(DEFAULT_MODULE_ID)
             final = env_steps >= args.env_steps
-            episodes = args.final_episodes if final else args.eval_episodes
+            wide = final or env_steps in args.wide_eval_at
+            episodes = args.final_episodes if wide else args.eval_episodes
             evaluation = evaluate(module, eval_env, episodes)
             learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
             row = {
                 "env_steps": env_steps,
                 "wall_s": round(time.time() - start, 1),
                 "updates": int(result["num_updates_lifetime"]),
+                "eval_episodes": episodes,
                 "eval_success_rate": float(np.mean(evaluation["successes"])),
                 "eval_return_mean": float(np.mean(evaluation["returns"])),
                 **replay_diagnostics(algo),
@@ -315,6 +349,8 @@ def run_arm(arm: Arm, seed: int, args) -> None:
         summary = {
             "arm": arm.name,
             "what": arm.what,
+            "task": task.env_id,
+            "observation": task.env_config["observation"],
             "seed": seed,
             "training": {**CURRENT, **arm.training},
             "training_episodes": arm.episodes,
@@ -333,7 +369,7 @@ def _read_curve(path: Path) -> list[dict]:
         return []
     with path.open(newline="") as f:
         return [
-            {k: (int(v) if k in ("env_steps", "updates") else float(v)) for k, v in row.items()}
+            {k: (int(v) if k in INT_COLUMNS else float(v)) for k, v in row.items() if v != ""}
             for row in csv.DictReader(f)
         ]
 
@@ -357,7 +393,8 @@ def prefill_statistics(replicates: int = 10) -> None:
     """What random prefill data holds: episodes started and the share of states facing the
     path, for the shipped prefill (5000 steps, 2000-step episodes) and the fix (3000, 300)."""
     for steps, max_episode_steps in ((5000, 2000), (3000, 300)):
-        env = _make_env({**OBSERVATION, "max_episode_steps": max_episode_steps})
+        task = TASKS["path_following"]
+        env = _make_env(task.env_id, {**task.env_config, "max_episode_steps": max_episode_steps})
         episodes, within_90, within_45 = [], [], []
         for rep in range(replicates):
             rng = np.random.default_rng(rep)
@@ -407,6 +444,10 @@ def _launch(arm: str, seed: int, args) -> int:
         str(args.eval_episodes),
         "--final-episodes",
         str(args.final_episodes),
+        "--task",
+        args.task,
+        "--wide-eval-at",
+        *map(str, args.wide_eval_at),
     ]
     with log.open("w") as f:
         code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
@@ -518,6 +559,14 @@ def main() -> None:
     parser.add_argument("--eval-every", type=int, default=1000)
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--final-episodes", type=int, default=20)
+    parser.add_argument("--task", choices=sorted(TASKS), default="path_following")
+    parser.add_argument(
+        "--wide-eval-at",
+        type=int,
+        nargs="*",
+        default=[],
+        help="env steps whose evaluation also uses --final-episodes episodes",
+    )
     parser.add_argument("--parallel", type=int, default=2, help="arms trained at once")
     parser.add_argument("--resume", action="store_true", help="skip arm-seeds already finished")
     parser.add_argument("--summarize", action="store_true")

@@ -1,0 +1,262 @@
+"""PPO against DreamerV2 at equal env steps on a vessel task, evaluated on held-out seeds.
+
+PPO trains with a sweep's settings (default: the ``seeds`` sweep's quick budget, the flat vector
+observation on auv_ray/MovingObstacles-v0), one process and one CPU per seed. At the iteration
+nearest each ``--milestones`` env-step count it runs ``--episodes`` greedy episodes on the task as
+defined, with the same held-out seeds as ``dreamer_ablation.py`` (500,000 + i, never used in
+training), and appends a row to ``<out>/ppo.csv``.
+
+``--summarize`` puts those rows beside the DreamerV2 evaluations that ``dreamer_ablation.py``
+ran with the same episode count (its ``--wide-eval-at`` rows and final rows) and writes
+``comparison.csv``, ``comparison.md`` and ``comparison.png`` (success with 95 % Wilson intervals
+over env steps, one line per algorithm and seed)::
+
+    python benchmarks/sample_efficiency.py --out results/ppo_mo --seeds 0 1
+    python benchmarks/sample_efficiency.py --out results/ppo_mo --summarize \\
+        --dreamer-dir results/mo/retnorm-entropy1e-2 --results-dir benchmarks/results/mo
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+import numpy as np  # noqa: E402
+
+EVAL_SEED = 500_000  # as in dreamer_ablation.py: evaluation episode i uses seed EVAL_SEED + i
+COLUMNS = (
+    "algorithm",
+    "seed",
+    "milestone",
+    "env_steps",
+    "episodes",
+    "successes",
+    "success",
+    "success_ci_low",
+    "success_ci_high",
+    "return_mean",
+    "wall_s",
+)
+
+
+def _evaluation_row(algorithm, seed, milestone, env_steps, successes, returns, wall_s) -> dict:
+    from auv_ray.evaluation.stats import rate_estimate
+
+    estimate = rate_estimate(successes)
+    return {
+        "algorithm": algorithm,
+        "seed": seed,
+        "milestone": milestone,
+        "env_steps": env_steps,
+        "episodes": len(successes),
+        "successes": int(sum(successes)),
+        "success": estimate.value,
+        "success_ci_low": estimate.ci_low,
+        "success_ci_high": estimate.ci_high,
+        "return_mean": float(np.mean(returns)),
+        "wall_s": round(wall_s, 1),
+    }
+
+
+def _read_rows(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _append_row(path: Path, row: dict) -> None:
+    new = not path.is_file()
+    with path.open("a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def train_ppo(seed: int, args) -> None:
+    """Train one PPO seed to the last milestone, evaluating at the iteration nearest each."""
+    import ray
+    import torch
+    from ray.rllib.core import DEFAULT_MODULE_ID
+
+    from auv_ray.evaluation.policy import greedy_episodes
+    from auv_ray.experiments import ppo
+    from auv_ray.experiments.environments import create_env, register_experiment_env
+    from auv_ray.experiments.sweeps import resolve_sweep
+
+    torch.set_num_threads(1)
+    rows_path = args.out / "ppo.csv"
+    done = {int(r["milestone"]) for r in _read_rows(rows_path) if int(r["seed"]) == seed}
+    milestones = [m for m in sorted(args.milestones) if m not in done]
+    if not milestones:
+        print(f"ppo seed {seed}: every milestone already evaluated", flush=True)
+        return
+    if done:  # no checkpoints: a seed is trained in one go
+        raise SystemExit(f"ppo seed {seed} has only some milestones in {rows_path}; remove them")
+    (plan,) = resolve_sweep(args.sweep, args.budget, algorithms=["ppo"]).experiments
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        register_experiment_env(plan.env)
+        algo = ppo.build_config(plan, seed=seed).build_algo()
+        eval_env = create_env(plan.env, plan.env_config)  # the task as defined
+        start = time.time()
+        previous = 0
+        while milestones:
+            result = algo.train()
+            env_steps = int(
+                result.get("num_env_steps_sampled_lifetime")
+                or result["env_runners"]["num_env_steps_sampled_lifetime"]
+            )
+            batch = env_steps - previous
+            previous = env_steps
+            if env_steps + batch / 2 < milestones[0]:
+                continue
+            milestone = milestones.pop(0)
+            module = algo.get_module(DEFAULT_MODULE_ID)
+            seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
+            returns, successes = greedy_episodes(module, eval_env, seeds)
+            row = _evaluation_row(
+                "ppo", seed, milestone, env_steps, successes, returns, time.time() - start
+            )
+            _append_row(rows_path, row)
+            print(json.dumps(row), flush=True)
+        algo.stop()
+    finally:
+        ray.shutdown()
+
+
+def dreamer_rows(dreamer_dir: Path, episodes: int) -> list[dict]:
+    """DreamerV2 evaluations with ``episodes`` episodes from a ``dreamer_ablation.py`` arm folder
+    (its ``seed<k>/curve.csv``)."""
+    from auv_ray.evaluation.stats import wilson_interval
+
+    rows = []
+    for curve in sorted(dreamer_dir.glob("seed*/curve.csv")):
+        seed = int(curve.parent.name.removeprefix("seed"))
+        for record in _read_rows(curve):
+            if record.get("eval_episodes") != str(episodes):
+                continue
+            successes = round(float(record["eval_success_rate"]) * episodes)
+            estimate = wilson_interval(successes, episodes)
+            env_steps = int(record["env_steps"])
+            rows.append(
+                {
+                    "algorithm": "dreamerv2",
+                    "seed": seed,
+                    "milestone": env_steps,
+                    "env_steps": env_steps,
+                    "episodes": episodes,
+                    "successes": successes,
+                    "success": estimate.value,
+                    "success_ci_low": estimate.ci_low,
+                    "success_ci_high": estimate.ci_high,
+                    "return_mean": float(record["eval_return_mean"]),
+                    "wall_s": float(record["wall_s"]),
+                }
+            )
+    return rows
+
+
+def summarize(args) -> None:
+    results = args.results_dir or args.out
+    results.mkdir(parents=True, exist_ok=True)
+    rows = [
+        {k: (v if k == "algorithm" else float(v)) for k, v in r.items()}
+        for r in _read_rows(args.out / "ppo.csv")
+    ]
+    if args.dreamer_dir:
+        rows += dreamer_rows(args.dreamer_dir, args.episodes)
+    if not rows:
+        raise SystemExit(f"no evaluations under {args.out}")
+    rows.sort(key=lambda r: (r["algorithm"], r["seed"], r["env_steps"]))
+    with (results / "comparison.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    lines = [
+        "| algorithm | seed | env steps | success [95 % CI] | return | wall [min] |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['algorithm']} | {int(r['seed'])} | {int(r['env_steps']):,} | {r['success']:.0%} "
+        f"[{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}] ({int(r['episodes'])} ep.) | "
+        f"{r['return_mean']:.0f} | {float(r['wall_s']) / 60:.1f} |"
+        for r in rows
+    ]
+    (results / "comparison.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    _plot(rows, results / "comparison.png")
+
+
+def _plot(rows: list[dict], png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    colors = {"ppo": "tab:blue", "dreamerv2": "tab:red"}
+    for (algorithm, seed), group in _groups(rows).items():
+        steps = np.array([r["env_steps"] for r in group])
+        success = np.array([r["success"] for r in group])
+        low = success - np.array([r["success_ci_low"] for r in group])
+        high = np.array([r["success_ci_high"] for r in group]) - success
+        ax.errorbar(
+            steps,
+            100 * success,
+            yerr=100 * np.vstack([low, high]),
+            fmt=("o-", "s--", "^:")[int(seed) % 3],
+            color=colors.get(algorithm, "k"),
+            capsize=3,
+            label=f"{algorithm} seed {int(seed)}",
+        )
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("success on held-out seeds [%] (95 % Wilson)")
+    ax.set_ylim(-3, 103)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def _groups(rows: list[dict]) -> dict[tuple, list[dict]]:
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["algorithm"], row["seed"]), []).append(row)
+    return groups
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/sample_efficiency"))
+    parser.add_argument("--sweep", default="seeds", help="sweep file whose PPO entry trains")
+    parser.add_argument("--budget", default="quick")
+    parser.add_argument("--seeds", type=int, nargs="*", default=[0, 1])
+    parser.add_argument("--milestones", type=int, nargs="*", default=[12_000, 25_000, 50_000])
+    parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes")
+    parser.add_argument("--summarize", action="store_true")
+    parser.add_argument("--dreamer-dir", type=Path, help="a dreamer_ablation.py arm folder")
+    parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.summarize:
+        summarize(args)
+        return
+    for seed in args.seeds:
+        train_ppo(seed, args)
+
+
+if __name__ == "__main__":
+    main()
