@@ -18,8 +18,9 @@ Usage::
     python benchmarks/dreamer_ablation.py --out results/ablation --parallel 2          # all arms
     python benchmarks/dreamer_ablation.py --out results/ablation --arms current probe  # some
     python benchmarks/dreamer_ablation.py --out results/ablation --resume              # skip done
+    python benchmarks/dreamer_ablation.py --out results/ablation --resume --widen-last  # stopped
     python benchmarks/dreamer_ablation.py --prefill-stats                                # data
-    python benchmarks/dreamer_ablation.py --task moving_obstacles --out results/mo \
+    python benchmarks/dreamer_ablation.py --task moving_obstacles --out results/mo \\
         --arms retnorm-entropy1e-2 --seeds 0 1 --env-steps 49000 --wide-eval-at 11010 25010
     python benchmarks/dreamer_ablation.py --out results/ablation --summarize \\
         --results-dir benchmarks/results/dreamer_ablation                              # table + PNG
@@ -364,6 +365,56 @@ def run_arm(arm: Arm, seed: int, args) -> None:
         ray.shutdown()
 
 
+def widen_last_evaluation(arm: Arm, seed: int, args) -> None:
+    """Evaluate the saved checkpoint of an arm-seed on ``--final-episodes`` episodes and put that
+    in place of its last curve row's evaluation (same policy, same env steps, more episodes; the
+    first ``eval_episodes`` seeds are the same, so their outcomes are checked to repeat)."""
+    import ray
+    import torch
+    from ray.rllib.algorithms.algorithm import Algorithm
+    from ray.rllib.core import DEFAULT_MODULE_ID
+    from ray.tune import register_env
+
+    torch.set_num_threads(1)
+    task = TASKS[args.task]
+    out = args.out / arm.name / f"seed{seed}"
+    rows = _read_curve(out / "curve.csv")
+    if not rows or not (out / "checkpoint").is_dir():
+        raise SystemExit(f"{out}: no curve.csv and checkpoint to widen")
+    last = rows[-1]
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    register_env(task.train_env, functools.partial(_make_env, task.env_id))
+    try:
+        algo = Algorithm.from_checkpoint(str((out / "checkpoint").resolve()))
+        counters = algo._counters
+        saved_steps = counters["regular_env_steps"] + counters["prefill_env_steps"]
+        if saved_steps != last["env_steps"]:
+            raise SystemExit(
+                f"{out}: checkpoint at {saved_steps} env steps, curve at {last['env_steps']}"
+            )
+        module = algo.get_module(DEFAULT_MODULE_ID)
+        evaluation = evaluate(module, _make_env(task.env_id, task.env_config), args.final_episodes)
+        algo.stop()
+    finally:
+        ray.shutdown()
+    last.setdefault("eval_episodes", args.eval_episodes)  # curves written before the column
+    first = np.mean(evaluation["successes"][: last["eval_episodes"]])
+    if first != last["eval_success_rate"]:
+        raise SystemExit(
+            f"{out}: the first {last['eval_episodes']} episodes gave {first:.2f}, the curve "
+            f"{last['eval_success_rate']:.2f}: the evaluation does not repeat"
+        )
+    last["eval_episodes"] = args.final_episodes
+    last["eval_success_rate"] = float(np.mean(evaluation["successes"]))
+    last["eval_return_mean"] = float(np.mean(evaluation["returns"]))
+    with (out / "curve.csv.tmp").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(out / "curve.csv.tmp", out / "curve.csv")
+    print(json.dumps({"arm": arm.name, "seed": seed, "widened": True, **last}), flush=True)
+
+
 def _read_curve(path: Path) -> list[dict]:
     if not path.is_file():
         return []
@@ -448,8 +499,9 @@ def _launch(arm: str, seed: int, args) -> int:
         args.task,
         "--wide-eval-at",
         *map(str, args.wide_eval_at),
+        *(["--widen-last"] if args.widen_last else []),
     ]
-    with log.open("w") as f:
+    with log.open("a") as f:  # a resumed or widened run adds to the log
         code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
     print(f"{arm} seed {seed}: exit {code} ({log})", flush=True)
     return code
@@ -569,6 +621,12 @@ def main() -> None:
     )
     parser.add_argument("--parallel", type=int, default=2, help="arms trained at once")
     parser.add_argument("--resume", action="store_true", help="skip arm-seeds already finished")
+    parser.add_argument(
+        "--widen-last",
+        action="store_true",
+        help="re-evaluate each arm-seed's checkpoint on --final-episodes episodes, in place of "
+        "its last curve row's evaluation (for runs stopped before --env-steps)",
+    )
     parser.add_argument("--summarize", action="store_true")
     parser.add_argument("--prefill-stats", action="store_true", help="what prefill data holds")
     parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
@@ -576,7 +634,8 @@ def main() -> None:
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     if args.child:
-        run_arm(ARMS_BY_NAME[args.child[0]], int(args.child[1]), args)
+        child = widen_last_evaluation if args.widen_last else run_arm
+        child(ARMS_BY_NAME[args.child[0]], int(args.child[1]), args)
         return
     if args.summarize:
         summarize(args)

@@ -196,10 +196,23 @@ def summarize(args) -> None:
     ]
     (results / "comparison.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    _plot(rows, results / "comparison.png")
+    curves = _dreamer_curves(args.dreamer_dir) if args.dreamer_dir else {}
+    _plot(rows, curves, results / "comparison.png")
 
 
-def _plot(rows: list[dict], png: Path) -> None:
+def _dreamer_curves(dreamer_dir: Path) -> dict[int, tuple[list[int], list[float]]]:
+    """Every DreamerV2 evaluation (whatever its episode count) per seed: env steps, success."""
+    curves = {}
+    for curve in sorted(dreamer_dir.glob("seed*/curve.csv")):
+        records = _read_rows(curve)
+        curves[int(curve.parent.name.removeprefix("seed"))] = (
+            [int(r["env_steps"]) for r in records],
+            [float(r["eval_success_rate"]) for r in records],
+        )
+    return curves
+
+
+def _plot(rows: list[dict], curves: dict, png: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -220,6 +233,17 @@ def _plot(rows: list[dict], png: Path) -> None:
             color=colors.get(algorithm, "k"),
             capsize=3,
             label=f"{algorithm} seed {int(seed)}",
+        )
+    for seed, (steps, success) in curves.items():
+        ax.plot(
+            steps,
+            100 * np.asarray(success),
+            ("o-", "s--", "^:")[seed % 3],
+            color=colors["dreamerv2"],
+            alpha=0.35,
+            ms=3,
+            lw=1,
+            label=f"dreamerv2 seed {seed}, every evaluation (fewer episodes)",
         )
     ax.set_xlabel("env steps")
     ax.set_ylabel("success on held-out seeds [%] (95 % Wilson)")
