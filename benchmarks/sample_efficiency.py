@@ -185,7 +185,8 @@ def summarize(args) -> None:
         writer.writeheader()
         writer.writerows(rows)
     lines = [
-        "| algorithm | seed | env steps | success [95 % CI] | return | wall [min] |",
+        "| algorithm | seed | env steps | success [95 % CI] | return "
+        "| wall [min], evaluations included |",
         "|---|---|---|---|---|---|",
     ]
     lines += [
@@ -197,7 +198,7 @@ def summarize(args) -> None:
     (results / "comparison.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     curves = _dreamer_curves(args.dreamer_dir) if args.dreamer_dir else {}
-    _plot(rows, curves, results / "comparison.png")
+    _plot(rows, curves, results / "comparison.png", args.title)
 
 
 def _dreamer_curves(dreamer_dir: Path) -> dict[int, tuple[list[int], list[float]]]:
@@ -212,7 +213,7 @@ def _dreamer_curves(dreamer_dir: Path) -> dict[int, tuple[list[int], list[float]
     return curves
 
 
-def _plot(rows: list[dict], curves: dict, png: Path) -> None:
+def _plot(rows: list[dict], curves: dict, png: Path, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -243,8 +244,9 @@ def _plot(rows: list[dict], curves: dict, png: Path) -> None:
             alpha=0.35,
             ms=3,
             lw=1,
-            label=f"dreamerv2 seed {seed}, every evaluation (fewer episodes)",
+            label=f"dreamerv2 seed {seed}, every evaluation (10 or 50 episodes)",
         )
+    ax.set_title(title)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success on held-out seeds [%] (95 % Wilson)")
     ax.set_ylim(-3, 103)
@@ -272,6 +274,9 @@ def main() -> None:
     parser.add_argument("--summarize", action="store_true")
     parser.add_argument("--dreamer-dir", type=Path, help="a dreamer_ablation.py arm folder")
     parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
+    parser.add_argument(
+        "--title", default="auv_ray/MovingObstacles-v0, vector observation", help="of the plot"
+    )
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     args.out.mkdir(parents=True, exist_ok=True)
