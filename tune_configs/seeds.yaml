@@ -82,8 +82,8 @@ budgets:
           gamma: 0.99                 # official 0.99; the thesis's 0.995 circled at full rudder (0 %)
           actor_entropy: 3.0e-3       # official 2e-3 (DMC 1e-4, which did as well on seed 0)
           # 1e-2 learns this task on the vector observation (90 % and 84 % over 50 held-out
-          # episodes at 49 k env steps, benchmarks/sample_efficiency.py) but is no better by the
-          # ~7 k env steps of this budget (10 % and 0 % on 10 episodes there).
+          # episodes at 49 k env steps, benchmarks/results/dreamer_vs_ppo_moving_obstacles) but is
+          # no better by the ~7 k env steps of this budget (10 % and 0 % on 10 episodes there).
           return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
           world_model_lr: 3.0e-4      # DMC learning rates (official dmc_proprio)
           actor_lr: 8.0e-5
