@@ -339,12 +339,9 @@ def run_arm(arm: Arm, seed: int, args) -> None:
             }
             rows.append(row)
             print(json.dumps({"arm": arm.name, "seed": seed, **row}), flush=True)
-            with (out / "curve.csv.tmp").open("w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
-                writer.writeheader()
-                writer.writerows(rows)
+            fresh_curve = _write_curve_beside(out / "curve.csv", rows)
             _save(algo, checkpoint)
-            os.replace(out / "curve.csv.tmp", out / "curve.csv")  # the curve matches the save
+            os.replace(fresh_curve, out / "curve.csv")  # the curve matches the save
             if final:
                 break
         summary = {
@@ -407,12 +404,18 @@ def widen_last_evaluation(arm: Arm, seed: int, args) -> None:
     last["eval_episodes"] = args.final_episodes
     last["eval_success_rate"] = float(np.mean(evaluation["successes"]))
     last["eval_return_mean"] = float(np.mean(evaluation["returns"]))
-    with (out / "curve.csv.tmp").open("w", newline="") as f:
+    os.replace(_write_curve_beside(out / "curve.csv", rows), out / "curve.csv")
+    print(json.dumps({"arm": arm.name, "seed": seed, "widened": True, **last}), flush=True)
+
+
+def _write_curve_beside(path: Path, rows: list[dict]) -> Path:
+    """Write ``rows`` to ``<path>.tmp`` (the caller moves it over ``path``) and return it."""
+    fresh = path.with_name(path.name + ".tmp")
+    with fresh.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
         writer.writeheader()
         writer.writerows(rows)
-    os.replace(out / "curve.csv.tmp", out / "curve.csv")
-    print(json.dumps({"arm": arm.name, "seed": seed, "widened": True, **last}), flush=True)
+    return fresh
 
 
 def _read_curve(path: Path) -> list[dict]:

@@ -49,22 +49,24 @@ COLUMNS = (
 )
 
 
-def _evaluation_row(algorithm, seed, milestone, env_steps, successes, returns, wall_s) -> dict:
-    from auv_ray.evaluation.stats import rate_estimate
+def _evaluation_row(
+    algorithm, seed, milestone, env_steps, successes: int, episodes: int, return_mean, wall_s
+) -> dict:
+    from auv_ray.evaluation.stats import wilson_interval
 
-    estimate = rate_estimate(successes)
+    estimate = wilson_interval(successes, episodes)
     return {
         "algorithm": algorithm,
         "seed": seed,
         "milestone": milestone,
         "env_steps": env_steps,
-        "episodes": len(successes),
-        "successes": int(sum(successes)),
+        "episodes": episodes,
+        "successes": successes,
         "success": estimate.value,
         "success_ci_low": estimate.ci_low,
         "success_ci_high": estimate.ci_high,
-        "return_mean": float(np.mean(returns)),
-        "wall_s": round(wall_s, 1),
+        "return_mean": float(return_mean),
+        "wall_s": round(float(wall_s), 1),
     }
 
 
@@ -127,7 +129,14 @@ def train_ppo(seed: int, args) -> None:
             seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
             returns, successes = greedy_episodes(module, eval_env, seeds)
             row = _evaluation_row(
-                "ppo", seed, milestone, env_steps, successes, returns, time.time() - start
+                "ppo",
+                seed,
+                milestone,
+                env_steps,
+                int(sum(successes)),
+                len(successes),
+                np.mean(returns),
+                time.time() - start,
             )
             _append_row(rows_path, row)
             print(json.dumps(row), flush=True)
@@ -139,31 +148,24 @@ def train_ppo(seed: int, args) -> None:
 def dreamer_rows(dreamer_dir: Path, episodes: int) -> list[dict]:
     """DreamerV2 evaluations with ``episodes`` episodes from a ``dreamer_ablation.py`` arm folder
     (its ``seed<k>/curve.csv``)."""
-    from auv_ray.evaluation.stats import wilson_interval
-
     rows = []
     for curve in sorted(dreamer_dir.glob("seed*/curve.csv")):
         seed = int(curve.parent.name.removeprefix("seed"))
         for record in _read_rows(curve):
             if record.get("eval_episodes") != str(episodes):
                 continue
-            successes = round(float(record["eval_success_rate"]) * episodes)
-            estimate = wilson_interval(successes, episodes)
             env_steps = int(record["env_steps"])
             rows.append(
-                {
-                    "algorithm": "dreamerv2",
-                    "seed": seed,
-                    "milestone": env_steps,
-                    "env_steps": env_steps,
-                    "episodes": episodes,
-                    "successes": successes,
-                    "success": estimate.value,
-                    "success_ci_low": estimate.ci_low,
-                    "success_ci_high": estimate.ci_high,
-                    "return_mean": float(record["eval_return_mean"]),
-                    "wall_s": float(record["wall_s"]),
-                }
+                _evaluation_row(
+                    "dreamerv2",
+                    seed,
+                    env_steps,
+                    env_steps,
+                    round(float(record["eval_success_rate"]) * episodes),
+                    episodes,
+                    record["eval_return_mean"],
+                    record["wall_s"],
+                )
             )
     return rows
 
