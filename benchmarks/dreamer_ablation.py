@@ -150,6 +150,25 @@ ARMS = (
         {"return_normalization": True, "actor_entropy": 1e-2},
     ),
     _probe(
+        "retnorm-entropy1e-2-width64",
+        "retnorm-entropy1e-2 with every width 64 instead of 200 (3x cheaper updates)",
+        {
+            "return_normalization": True,
+            "actor_entropy": 1e-2,
+            "model_overrides": {
+                key: 64
+                for key in (
+                    "deter",
+                    "hidden",
+                    "mlp_units",
+                    "head_units",
+                    "actor_units",
+                    "critic_units",
+                )
+            },
+        },
+    ),
+    _probe(
         "retnorm-both",
         "probe + return normalisation + actor_grad both (mix 0.1)",
         {"return_normalization": True, "actor_grad": "both"},

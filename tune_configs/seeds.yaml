@@ -53,8 +53,8 @@ algorithms:
 
 budgets:
   quick:
-    # ~20 minutes on a 2-core laptop: two seeds per algorithm, trials of one algorithm run
-    # side by side (one CPU each), DreamerV2 first, then PPO.
+    # ~50 minutes on a 2-core laptop: two seeds per algorithm, trials of one algorithm run
+    # side by side (one CPU each), DreamerV2 first (15 k env steps, ~37 min), then PPO (8 min).
     seeds: 2
     stop: {time_total_s: 480, num_env_steps_sampled_lifetime: 500000}
     checkpoint: {frequency: 5}
@@ -71,6 +71,11 @@ budgets:
         # defaults says why.
         env_config:
           observation: {image: false, lidar: false, vector: true}  # dense + pooled rangefinder
+        # DreamerV2 stops on env steps, not on the clock: 8 minutes are ~7 k env steps here, where
+        # it is still at 24 % and 0 %; its MovingObstacles curves reach 90 % on both seeds at 15 k
+        # (benchmarks/results/dreamer_vs_ppo_moving_obstacles). The time limit only guards slow
+        # machines; PPO keeps 8 minutes (~290 k env steps).
+        stop: {num_env_steps_sampled_lifetime: 15000, time_total_s: 3600}
         # 300-step training episodes: 11 starts per 3000 prefill steps instead of 3; without them
         # 95 % but a slow, low-return policy (+23). Evaluation keeps the task's 2000 steps.
         training_episode_limits: {max_episode_steps: 300}
@@ -80,10 +85,7 @@ budgets:
           batch_size_B: 16
           batch_length_L: 32          # official 50; shorter windows halve an update's CPU cost
           gamma: 0.99                 # official 0.99; the thesis's 0.995 circled at full rudder (0 %)
-          actor_entropy: 3.0e-3       # official 2e-3 (DMC 1e-4, which did as well on seed 0)
-          # 1e-2 learns this task on the vector observation (90 % and 84 % over 50 held-out
-          # episodes at 49 k env steps, benchmarks/results/dreamer_vs_ppo_moving_obstacles) but is
-          # no better by the ~7 k env steps of this budget (10 % and 0 % on 10 episodes there).
+          actor_entropy: 1.0e-2       # official 2e-3; 3e-3 idles on some seeds (1 of 3 on PF)
           return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
           world_model_lr: 3.0e-4      # DMC learning rates (official dmc_proprio)
           actor_lr: 8.0e-5

@@ -61,14 +61,18 @@ def test_seeds_sweep_runs_both_algorithms_over_five_seeds():
 
 def test_quick_budget_fits_two_cores():
     plan = resolve_sweep("seeds", "quick")
+    by_algorithm = {exp.algorithm: exp for exp in plan.experiments}
+    # PPO trains on the clock; DreamerV2 on env steps (same seed, same result on any machine),
+    # with a time limit that only guards slow machines.
+    assert by_algorithm["ppo"].stop["time_total_s"] <= 600
+    assert by_algorithm["dreamerv2"].stop["num_env_steps_sampled_lifetime"] <= 20_000
     total_s = 0.0
     for exp in plan.experiments:
         assert exp.num_env_runners == 0
-        assert exp.stop.get("time_total_s", 1e9) <= 600
         # two trials side by side on two cores, experiments one after another
         waves = -(-len(exp.trials()) // 2)
         total_s += waves * exp.stop["time_total_s"]
-    assert total_s <= 20 * 60
+    assert total_s <= 70 * 60
 
 
 def test_overrides_replace_seeds_runners_and_algorithms(tmp_path):
