@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--budget",
         choices=BUDGETS,
         default="quick",
-        help="quick: CPU-sized, 15-50 min on a 2-core laptop; full: thesis scale (GPUs, clusters)",
+        help="quick: CPU-sized, 15-45 min on a 2-core laptop; full: thesis scale (GPUs, clusters)",
     )
     parser.add_argument(
         "--algo",

@@ -53,8 +53,8 @@ algorithms:
 
 budgets:
   quick:
-    # ~50 minutes on a 2-core laptop: two seeds per algorithm, trials of one algorithm run
-    # side by side (one CPU each), DreamerV2 first (15 k env steps, ~37 min), then PPO (8 min).
+    # ~45 minutes on a 2-core laptop: two seeds per algorithm, trials of one algorithm run
+    # side by side (one CPU each), DreamerV2 first (15 k env steps, 29 min), then PPO (8 min).
     seeds: 2
     stop: {time_total_s: 480, num_env_steps_sampled_lifetime: 500000}
     checkpoint: {frequency: 5}
