@@ -74,7 +74,8 @@ budgets:
         # DreamerV2 stops on env steps, not on the clock: 8 minutes are ~7 k env steps here, where
         # it is still at 24 % and 0 %; its MovingObstacles curves reach 90 % on both seeds at 15 k
         # (benchmarks/results/dreamer_vs_ppo_moving_obstacles). The time limit only guards slow
-        # machines; PPO keeps 8 minutes (~290 k env steps).
+        # machines; PPO keeps 8 minutes (~290 k env steps). Measured with this file: 78 % and 86 %
+        # over 50 held-out episodes, PPO 90 % and 88 % (benchmarks/results/seeds_quick).
         stop: {num_env_steps_sampled_lifetime: 15000, time_total_s: 3600}
         # 300-step training episodes: 11 starts per 3000 prefill steps instead of 3; without them
         # 95 % but a slow, low-return policy (+23). Evaluation keeps the task's 2000 steps.
