@@ -169,6 +169,11 @@ ARMS = (
         },
     ),
     _probe(
+        "retnorm-entropy1e-2-bf16",
+        "retnorm-entropy1e-2 with bfloat16 mixed precision (same maths, faster updates)",
+        {"return_normalization": True, "actor_entropy": 1e-2, "precision": "bfloat16"},
+    ),
+    _probe(
         "retnorm-both",
         "probe + return normalisation + actor_grad both (mix 0.1)",
         {"return_normalization": True, "actor_grad": "both"},

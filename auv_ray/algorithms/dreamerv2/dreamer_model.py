@@ -304,6 +304,22 @@ class DreamerV2Model(nn.Module):
                     f"{tuple(value.shape)}"
                 )
         prev_actions_B_L = self._action_vector(batch["prev_actions"])
+        device = rewards_B_L.device
+        with torch.autocast(device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"):
+            return self._losses(
+                obs, prev_actions_B_L, rewards_B_L, is_first_B_L, is_terminated_B_L, cfg
+            )
+
+    def _losses(
+        self,
+        obs: dict[str, torch.Tensor],
+        prev_actions_B_L: torch.Tensor,
+        rewards_B_L: torch.Tensor,
+        is_first_B_L: torch.Tensor,
+        is_terminated_B_L: torch.Tensor,
+        cfg: DreamerV2LossConfig,
+    ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+        """:meth:`compute_losses` on validated float inputs (inside the precision context)."""
         generator = self.generator(rewards_B_L.device)
         scales = cfg.loss_scales
 

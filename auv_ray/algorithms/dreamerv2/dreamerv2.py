@@ -157,6 +157,10 @@ class DreamerV2Config(AlgorithmConfig):
         self.return_normalization = False
         self.return_norm_decay = 0.99
         self.return_norm_limit = 1.0
+        # Compute precision of the update: "float32", or "bfloat16" mixed precision (matrix
+        # products in bfloat16, everything else float32; fast on CPUs with AMX or AVX-512 BF16
+        # and on GPUs).
+        self.precision = "float32"
         # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each,
         # decoupled weight decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4;
         # thesis: 1e-5 all).
@@ -221,6 +225,7 @@ class DreamerV2Config(AlgorithmConfig):
         return_normalization: bool = NotProvided,
         return_norm_decay: float = NotProvided,
         return_norm_limit: float = NotProvided,
+        precision: str = NotProvided,
         world_model_lr: float = NotProvided,
         actor_lr: float = NotProvided,
         critic_lr: float = NotProvided,

@@ -15,6 +15,7 @@ from typing import Any
 
 ACTOR_GRADS = ("auto", "dynamics", "reinforce", "both")
 REWARD_TRANSFORMS = ("tanh", "identity")
+PRECISIONS = ("float32", "bfloat16")
 
 
 def _field(default, check: tuple, config_name: str | None = None, **kwargs):
@@ -45,6 +46,10 @@ class DreamerV2LossConfig:
     return_normalization: bool = _field(False, ("bool",))
     return_norm_decay: float = _field(0.99, ("range", 0.0, 1.0, True, False))  # EMA decay of S
     return_norm_limit: float = _field(1.0, ("range", 0.0, float("inf"), False, False))
+    # "bfloat16": matrix products and convolutions in bfloat16 under autocast, everything else
+    # (weights, recurrent state, distributions, losses, optimiser) float32. Official V2 trains
+    # in mixed float16 on GPUs (``precision: 16``); bfloat16 needs no loss scaling.
+    precision: str = _field("float32", ("choice", PRECISIONS))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "loss_scales", dict(self.loss_scales or {}))
@@ -114,4 +119,10 @@ def loss_config_errors(values: Mapping[str, Any]) -> list[str]:
     return errors
 
 
-__all__ = ["ACTOR_GRADS", "REWARD_TRANSFORMS", "DreamerV2LossConfig", "loss_config_errors"]
+__all__ = [
+    "ACTOR_GRADS",
+    "PRECISIONS",
+    "REWARD_TRANSFORMS",
+    "DreamerV2LossConfig",
+    "loss_config_errors",
+]

@@ -99,9 +99,9 @@ class MultiDecoder(nn.Module):
             image_NCHW = self._deconv_from_vector(self.cnn_in(features))
             sizes = [self.shapes[k][2] for k in self.image_keys]
             for key, part in zip(self.image_keys, image_NCHW.split(sizes, dim=1), strict=True):
-                out[key] = part
+                out[key] = part.float()
         if self.mlp is not None:
             trunk = self.mlp(features)
             for key in self.vector_keys:
-                out[key] = self.vector_out[key](trunk).view(-1, *self.shapes[key])
+                out[key] = self.vector_out[key](trunk).view(-1, *self.shapes[key]).float()
         return out

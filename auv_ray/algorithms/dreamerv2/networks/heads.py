@@ -31,7 +31,7 @@ class ScalarHead(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         with record_function("dreamer/heads"):
-            return _rows(self.net, features).squeeze(-1)
+            return _rows(self.net, features).squeeze(-1).float()
 
 
 def _rows(net: nn.Module, x: torch.Tensor) -> torch.Tensor:
@@ -58,7 +58,8 @@ def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[to
         bias = torch.cat([layer.bias for layer in firsts])
         hidden = F.elu(F.linear(x, weight, bias)).split([f.out_features for f in firsts], -1)
         return [
-            head.net.net[2:](part).reshape(lead) for head, part in zip(heads, hidden, strict=True)
+            head.net.net[2:](part).reshape(lead).float()
+            for head, part in zip(heads, hidden, strict=True)
         ]
 
 
@@ -86,7 +87,7 @@ class Actor(nn.Module):
         self.net = MLP(feature_dim, units, layers, out_dim=out_dim)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
-        return self.net(features)
+        return self.net(features).float()
 
     def dist(self, params: torch.Tensor) -> OneHotStraightThrough | TruncatedNormalActor:
         """Action distribution from raw parameters; ``log_prob`` / ``entropy`` return ``[...]``."""

@@ -35,7 +35,9 @@ class LayerNormGRUCell(nn.Module):
         self.update_bias = update_bias
 
     def forward(self, x: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
-        parts = self.norm(self.linear(torch.cat([x, h], dim=-1)))
+        # Under bfloat16 autocast the product runs in bfloat16 and the norm and the gates in
+        # float32, so h stays float32 (in float32 both casts are no-ops).
+        parts = self.norm(self.linear(torch.cat([x, h.to(x.dtype)], dim=-1)).float())
         reset, cand, update = parts.split(self.deter, dim=-1)
         cand = torch.tanh(torch.sigmoid(reset) * cand)
         update = torch.sigmoid(update + self.update_bias)
@@ -84,8 +86,8 @@ class RSSM(nn.Module):
         return z.flatten(-2)
 
     def prior_logits(self, h: torch.Tensor) -> torch.Tensor:
-        """Flat prior logits ``[..., stoch·classes]`` from h_t."""
-        return self.img_dist(F.elu(self.img_out(h)))
+        """Flat prior logits ``[..., stoch·classes]`` (float32) from h_t."""
+        return self.img_dist(F.elu(self.img_out(h))).float()
 
     def img_step(
         self,
@@ -113,7 +115,7 @@ class RSSM(nn.Module):
         keep = (1.0 - is_first.to(embed.dtype)).unsqueeze(-1)
         state = {"h": state["h"] * keep, "z": state["z"] * keep}
         prior = self.img_step(state, prev_action * keep, sample, generator)
-        logits = self.obs_dist(F.elu(self.obs_out(torch.cat([prior["h"], embed], dim=-1))))
+        logits = self.obs_dist(F.elu(self.obs_out(torch.cat([prior["h"], embed], dim=-1)))).float()
         post = {
             "h": prior["h"],
             "z": self.sample_latent(logits, sample, generator),
@@ -163,7 +165,7 @@ class RSSM(nn.Module):
                 z = z * keeps[t]
             x = F.elu(F.linear(z, w_img_z) + action_ins[t])
             h = self.gru(x, h)
-            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t]))
+            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t])).float()
             z = self.sample_latent(logits, sample, generator)
             hs.append(h)
             zs.append(z)
