@@ -11,6 +11,7 @@ replayed steps per second and the peak GPU memory that torch allocated.
 Usage::
 
     python benchmarks/dreamer_gpu_train.py                      # thesis, image, CUDA
+    python benchmarks/dreamer_gpu_train.py --precision bfloat16 # the same in mixed precision
     python benchmarks/dreamer_gpu_train.py --device cpu --size nano --batch 4 --length 8 \\
         --prefill 64 --iterations 1 --updates 2
 """
@@ -49,6 +50,7 @@ def build(args):
             horizon_H=15,
             prefill_steps=args.prefill,
             train_every=10,
+            precision=args.precision,
         )
         .reporting(min_sample_timesteps_per_iteration=100)
         .debugging(seed=0)
@@ -79,6 +81,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--updates", type=int, default=10)
     parser.add_argument("--device", choices=("cuda", "cpu"), default="cuda")
+    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32")
     args = parser.parse_args()
     if args.device == "cuda" and not torch.cuda.is_available():
         parser.error("--device cuda: torch sees no CUDA device")
@@ -101,7 +104,8 @@ def main() -> None:
     name = torch.cuda.get_device_name() if args.device == "cuda" else "cpu"
     median = statistics.median(seconds)
     print(
-        f"\n{args.env}, {args.size}, B={args.batch} L={args.length} H=15 on {name}: "
+        f"\n{args.env}, {args.size}, {args.precision}, B={args.batch} L={args.length} H=15 on "
+        f"{name}: "
         f"{args.iterations} train() iterations in {train_s:.1f} s "
         f"({result.get('num_updates_lifetime', '?')} updates so far)"
     )

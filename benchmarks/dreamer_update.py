@@ -14,6 +14,10 @@ alternate one by one in the same process and the speed-ups are medians of per-pa
 shared machine the absolute seconds drift with the load, the ratios much less. ``per param`` is
 the speed-up in seconds per update per million parameters.
 
+``--bf16`` adds our update with ``precision="bfloat16"`` (matrix products in bfloat16 under
+autocast, everything else float32) as another contender, interleaved with the float32 one, so its
+speed-up is measured in the same run; it too is compared with RLlib (which stays float32).
+
 ``--baseline-tree DIR`` adds a third contender: the same update built from another checkout of
 this repository (e.g. a ``git worktree`` of an older commit), interleaved with the rest, so that a
 change is measured as a ratio against its predecessor in one run.
@@ -30,6 +34,7 @@ Usage::
     python benchmarks/dreamer_update.py                          # nano/small/thesis, both kinds
     python benchmarks/dreamer_update.py --sizes small --obs vector --repeats 5 --no-rllib
     python benchmarks/dreamer_update.py --baseline-tree /tmp/auv_ray_old --no-rllib
+    python benchmarks/dreamer_update.py --sizes small thesis --bf16           # mixed precision
 """
 
 from __future__ import annotations
@@ -142,8 +147,17 @@ def load_model_class(tree: str | None):
     return cls
 
 
-def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int, device="cpu"):
-    """(update function, parameter counts) for a model with three Adam optimizers."""
+def ours_update_fn(
+    model_class,
+    size: str,
+    kind: str,
+    batch: dict,
+    horizon: int,
+    device="cpu",
+    precision: str | None = None,
+):
+    """(update function, parameter counts) for a model with three Adam optimizers; ``precision``
+    None leaves the model's default (a baseline tree may not know the setting)."""
     obs_space, action_space = spaces(kind)
     model = model_class(obs_space, action_space, {"model_size": size, "seed": 0}).to(device)
     parts = {"world_model": model.world_model, "actor": model.actor, "critic": model.critic}
@@ -153,7 +167,9 @@ def ours_update_fn(model_class, size: str, kind: str, batch: dict, horizon: int,
         for name, module in parts.items()
     }
     params = {name: list(module.parameters()) for name, module in parts.items()}
-    hyper = {"horizon": horizon}
+    hyper = (
+        {"horizon": horizon} if precision is None else {"horizon": horizon, "precision": precision}
+    )
 
     def update() -> None:
         with record_function("bench/forward"):
@@ -290,7 +306,11 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
         fns[name], counts = ours_update_fn(cls, size, kind, batch, args.horizon, args.device)
         if name == "ours":
             row.update(params=counts["total"], wm_params=counts["world_model"])
-    print(f"ours {size} {kind}: {counts}", flush=True)
+    if args.bf16:
+        fns["bf16"], _ = ours_update_fn(
+            classes["ours"], size, kind, batch, args.horizon, args.device, "bfloat16"
+        )
+    print(f"ours {size} {kind}: {row['params']:,} parameters", flush=True)
     if not args.no_rllib:
         nearest, count, learner = nearest_rllib(kind, row["params"], args, rllib_cache)
         fns["rllib"] = rllib_update_fn(learner, kind, args.batch, args.length)
@@ -301,24 +321,46 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
     clock = time.perf_counter if args.clock == "wall" else time.process_time
     times = time_interleaved(fns, args.repeats, args.warmup, clock)
     if args.device == "cuda":
-        torch.cuda.reset_peak_memory_stats()
-        fns["ours"]()
-        row["peak_gib"] = torch.cuda.max_memory_allocated() / 2**30
+        row["peak_gib"] = _peak_gib(fns["ours"])
+        if "bf16" in fns:
+            row["bf16_peak_gib"] = _peak_gib(fns["bf16"])
     row["load"] = (load_before + os.getloadavg()[0]) / 2
-    row["s"] = statistics.median(times["ours"])
-    if "baseline" in times:
-        row["baseline_s"] = statistics.median(times["baseline"])
-        row["vs_baseline"] = median_ratio(times["baseline"], times["ours"])
-    if "rllib" in times:
-        row["rllib_s"] = statistics.median(times["rllib"])
-        row["ratio"] = median_ratio(times["rllib"], times["ours"])
-        row["per_param"] = row["ratio"] * row["params"] / row["rllib_params"]
+    row.update(_ratios(times, row["params"], row.get("rllib_params")))
     if not args.no_profile:
-        row["parts"] = profile_parts(fns["ours"])
-        if "baseline" in fns:
-            row["baseline_parts"] = profile_parts(fns["baseline"])
+        for name, key in (
+            ("ours", "parts"),
+            ("bf16", "bf16_parts"),
+            ("baseline", "baseline_parts"),
+        ):
+            if name in fns:
+                row[key] = profile_parts(fns[name])
     print({k: [round(t, 3) for t in v] for k, v in times.items()}, flush=True)
     return row
+
+
+def _ratios(times: dict, params: int, rllib_params: int | None) -> dict:
+    """Median seconds of each contender and the speed-ups (medians of per-pair ratios)."""
+    out = {"s": statistics.median(times["ours"])}
+    if "baseline" in times:
+        out["baseline_s"] = statistics.median(times["baseline"])
+        out["vs_baseline"] = median_ratio(times["baseline"], times["ours"])
+    if "bf16" in times:
+        out["bf16_s"] = statistics.median(times["bf16"])
+        out["bf16_speedup"] = median_ratio(times["ours"], times["bf16"])
+    if "rllib" in times:
+        out["rllib_s"] = statistics.median(times["rllib"])
+        for prefix, name in (("", "ours"), ("bf16_", "bf16")):
+            if name in times:
+                ratio = median_ratio(times["rllib"], times[name])
+                out[f"{prefix}ratio"] = ratio
+                out[f"{prefix}per_param"] = ratio * params / rllib_params
+    return out
+
+
+def _peak_gib(fn) -> float:
+    torch.cuda.reset_peak_memory_stats()
+    fn()
+    return torch.cuda.max_memory_allocated() / 2**30
 
 
 def _synchronized(fn):
@@ -346,8 +388,14 @@ def format_row(row: dict, steps: int) -> str:
             f"{row['ratio']:.2f}×",
             f"{row['per_param']:.2f}×",
         ]
+    if "bf16_s" in row:
+        cells += [f"{row['bf16_s']:.3f}", f"{row['bf16_speedup']:.2f}×"]
+        if "bf16_ratio" in row:
+            cells += [f"{row['bf16_ratio']:.2f}×", f"{row['bf16_per_param']:.2f}×"]
     if "peak_gib" in row:
         cells.append(f"{row['peak_gib']:.2f}")
+    if "bf16_peak_gib" in row:
+        cells.append(f"{row['bf16_peak_gib']:.2f}")
     cells.append(f"{row['load']:.1f}")
     return "| " + " | ".join(cells) + " |"
 
@@ -366,8 +414,14 @@ def print_tables(rows: list[dict], args) -> None:
         header += ["baseline s/update", "speed-up vs baseline"]
     if "rllib_s" in rows[0]:
         header += ["RLlib DV3 size (params)", "RLlib s/update", "speed-up", "per param"]
+    if "bf16_s" in rows[0]:
+        header += ["bf16 s/update", "bf16 vs float32"]
+        if "bf16_ratio" in rows[0]:
+            header += ["bf16 vs RLlib", "bf16 per param"]
     if "peak_gib" in rows[0]:
         header.append("peak GPU memory [GiB]")
+    if "bf16_peak_gib" in rows[0]:
+        header.append("bf16 peak GPU memory [GiB]")
     header.append("load avg")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
@@ -381,7 +435,11 @@ def print_tables(rows: list[dict], args) -> None:
     print("| preset | obs | code | " + " | ".join(labels) + " | total |")
     print("|" + "---|" * (len(labels) + 4))
     for row in rows:
-        for code, key in (("baseline", "baseline_parts"), ("ours", "parts")):
+        for code, key in (
+            ("baseline", "baseline_parts"),
+            ("ours", "parts"),
+            ("bf16", "bf16_parts"),
+        ):
             if key in row:
                 print(_parts_row(row, code, row[key], labels))
 
@@ -413,6 +471,9 @@ def main() -> None:
     parser.add_argument("--no-rllib", action="store_true", help="skip RLlib's DreamerV3")
     parser.add_argument("--no-profile", action="store_true", help="skip the per-part profile")
     parser.add_argument("--rllib-sizes", nargs="+", default=list(RLLIB_SIZES))
+    parser.add_argument(
+        "--bf16", action="store_true", help="also time our update in bfloat16 mixed precision"
+    )
     parser.add_argument(
         "--baseline-tree", default=None, help="another checkout to time interleaved with ours"
     )

@@ -15,6 +15,9 @@ Per update (official ``common/tfutils.py::Optimizer``):
   disjoint parameter sets ready, DDP's reducer averages every bucket across learners once all
   three passes have run, so every optimiser steps on the learners' mean gradient and the weights
   stay equal (``tests/algorithms/dreamerv2/test_multi_learner.py``).
+* ``precision="bfloat16"`` runs the losses under bfloat16 autocast (``DreamerV2Model``); the
+  weights, gradients and Adam states stay float32. On a CPU without native bfloat16 (AVX-512
+  BF16 / AMX) the products are emulated and slower, which the learner warns about at build.
 * The slow critic is a hard copy of the critic at the first update and every
   ``slow_critic_update`` (100) applied updates; the counters live in the Learner state and
   therefore in checkpoints.
@@ -36,6 +39,14 @@ OPTIMIZER_NAMES = ("world_model", "actor", "critic")
 _STATE_KEY = "dreamerv2_counters"
 
 
+def _cpu_bfloat16_supported() -> bool | None:
+    """Whether oneDNN runs bfloat16 natively on this CPU (None when torch cannot tell)."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return None
+
+
 class DreamerV2TorchLearner(TorchLearner):
     """Learner for ``DreamerV2TorchRLModule`` (single-agent, module id ``default_policy``)."""
 
@@ -43,6 +54,13 @@ class DreamerV2TorchLearner(TorchLearner):
         if getattr(self.config, "torch_num_threads", None):
             torch.set_num_threads(self.config.torch_num_threads)
         super().build()
+        if self.config.precision == "bfloat16" and self._device.type == "cpu":
+            if _cpu_bfloat16_supported() is False:
+                logger.warning(
+                    "DreamerV2: precision='bfloat16' on a CPU without native bfloat16 "
+                    "(AVX-512 BF16 or AMX); the products are emulated and the update will be "
+                    "slower than with precision='float32'"
+                )
         self._temp_losses: dict[str, dict[str, torch.Tensor]] = {}
         self._skip_step: dict[str, bool] = {}
         self._counters = {

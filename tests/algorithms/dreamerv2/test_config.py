@@ -67,6 +67,7 @@ def test_loss_config_defaults_are_the_official_dreamerv2_values():
     assert defaults.actor_entropy == 2e-3 and defaults.actor_grad_mix == 0.1
     assert defaults.reward_transform == "tanh" and defaults.pred_continue
     assert not defaults.return_normalization  # a DreamerV3 technique, off by default
+    assert defaults.precision == "float32"
     assert DreamerV2Config().loss_config() == defaults
 
 
@@ -79,6 +80,7 @@ def test_loss_config_defaults_are_the_official_dreamerv2_values():
         ({"return_norm_limit": 0.0}, "return_norm_limit=0.0 must lie in (0, inf)"),
         ({"pred_continue": 1}, "pred_continue=1 must be True or False"),
         ({"actor_grad": "up"}, "actor_grad='up' is unknown"),
+        ({"precision": "float16"}, "precision='float16' is unknown; allowed: float32, bfloat16"),
     ],
 )
 def test_loss_config_range_checks_name_the_setting(overrides, fragment):

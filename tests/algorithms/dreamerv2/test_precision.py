@@ -1,0 +1,116 @@
+"""``precision="bfloat16"``: matrix products in bfloat16, the rest of the update in float32, and
+the same losses and gradient directions as float32 to bfloat16 rounding."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from ray.rllib.core import DEFAULT_MODULE_ID
+
+from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
+
+from ._model_inputs import (
+    BOX_ACTIONS,
+    DISCRETE_ACTIONS,
+    IMAGE_DENSE_SPACE,
+    VECTOR_SPACE,
+    random_batch,
+)
+from .test_learner import make_batch, make_learner, model_of, update
+
+PARTS = ("world_model", "actor", "critic")
+
+
+def _losses_and_grads(obs_space, action_space, precision: str, seed: int = 0):
+    model = DreamerV2Model(obs_space, action_space, {"model_size": "nano", "seed": 0})
+    batch = random_batch(obs_space, action_space, 3, 6, seed=seed)
+    if action_space is DISCRETE_ACTIONS:
+        batch["prev_actions"] = batch["prev_actions"].argmax(-1)
+    losses, metrics = model.compute_losses(batch, {"horizon": 4, "precision": precision})
+    grads = {}
+    for index, name in enumerate(PARTS):
+        params = list(getattr(model, name).parameters())
+        got = torch.autograd.grad(losses[name], params, retain_graph=index < 2, allow_unused=True)
+        grads[name] = torch.cat(
+            [
+                (g if g is not None else torch.zeros_like(p)).flatten()
+                for g, p in zip(got, params, strict=True)
+            ]
+        )
+    return losses, metrics, grads
+
+
+@pytest.mark.parametrize(
+    ("obs_space", "action_space"),
+    [
+        (VECTOR_SPACE, BOX_ACTIONS),
+        (VECTOR_SPACE, DISCRETE_ACTIONS),
+        (IMAGE_DENSE_SPACE, BOX_ACTIONS),
+    ],
+    ids=["vector-box", "vector-discrete", "image-box"],
+)
+def test_bfloat16_losses_and_gradients_follow_float32(obs_space, action_space):
+    losses32, metrics32, grads32 = _losses_and_grads(obs_space, action_space, "float32")
+    losses16, metrics16, grads16 = _losses_and_grads(obs_space, action_space, "bfloat16")
+    for name in PARTS:
+        assert losses16[name].dtype == torch.float32
+        assert grads16[name].dtype == torch.float32
+        # bfloat16 keeps 8 significand bits: products are exact to ~0.4 %, sums in float32.
+        torch.testing.assert_close(losses16[name], losses32[name], rtol=2e-2, atol=2e-3)
+        cosine = torch.nn.functional.cosine_similarity(grads16[name], grads32[name], dim=0)
+        assert cosine > 0.99, (name, float(cosine))
+    assert all(value.dtype == torch.float32 for value in metrics16.values())
+    torch.testing.assert_close(metrics16["wm/kl"], metrics32["wm/kl"], rtol=2e-2, atol=1e-3)
+
+
+def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32():
+    model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
+    seen: dict[str, set] = {"img_in": set(), "gru": set(), "actor": set()}
+    rssm = model.world_model.rssm
+    rssm.img_in.register_forward_hook(lambda m, i, out: seen["img_in"].add(out.dtype))
+    rssm.gru.register_forward_hook(lambda m, i, out: seen["gru"].add(out.dtype))
+    model.actor.net.net[0].register_forward_hook(lambda m, i, out: seen["actor"].add(out.dtype))
+    batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 5)
+    model.compute_losses(batch, {"horizon": 3, "precision": "bfloat16"})
+    assert seen == {"img_in": {torch.bfloat16}, "gru": {torch.float32}, "actor": {torch.bfloat16}}
+    for values in seen.values():
+        values.clear()
+    model.compute_losses(batch, {"horizon": 3})
+    assert seen == {"img_in": {torch.float32}, "gru": {torch.float32}, "actor": {torch.float32}}
+    assert not torch.is_autocast_enabled("cpu")  # the context ends with the update
+
+
+def test_bfloat16_is_deterministic_for_a_seed():
+    first, _, grads_first = _losses_and_grads(VECTOR_SPACE, BOX_ACTIONS, "bfloat16")
+    second, _, grads_second = _losses_and_grads(VECTOR_SPACE, BOX_ACTIONS, "bfloat16")
+    for name in PARTS:
+        assert torch.equal(first[name], second[name])
+        assert torch.equal(grads_first[name], grads_second[name])
+
+
+def test_learner_update_in_bfloat16_keeps_float32_weights_and_moves_them():
+    learner = make_learner(precision="bfloat16")
+    model = model_of(learner)
+    assert learner.module[DEFAULT_MODULE_ID].unwrapped().loss_config.precision == "bfloat16"
+    before = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    results = update(learner, make_batch())
+    assert results is not None
+    after = model.state_dict()
+    assert all(value.dtype == before[key].dtype for key, value in after.items())
+    assert all(v.dtype == torch.float32 for k, v in after.items() if v.is_floating_point())
+    for part in PARTS:
+        names = [f"{part}.{n}" for n, _ in getattr(model, part).named_parameters()]
+        assert any(not torch.equal(before[n], after[n]) for n in names), part
+
+
+def test_learner_warns_when_the_cpu_emulates_bfloat16(monkeypatch, caplog):
+    from auv_ray.algorithms.dreamerv2 import dreamerv2_learner
+
+    monkeypatch.setattr(dreamerv2_learner, "_cpu_bfloat16_supported", lambda: False)
+    with caplog.at_level("WARNING", logger=dreamerv2_learner.__name__):
+        make_learner(precision="bfloat16")
+    assert any("emulated" in r.getMessage() for r in caplog.records)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger=dreamerv2_learner.__name__):
+        make_learner()
+    assert not any("emulated" in r.getMessage() for r in caplog.records)
