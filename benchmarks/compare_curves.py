@@ -1,0 +1,138 @@
+"""Two or more groups of learning curves side by side: a table at chosen env steps and a figure.
+
+Each group is ``LABEL=GLOB``: the ``curve.csv`` files that ``benchmarks/dreamer_ablation.py``
+writes per arm-seed (columns ``env_steps``, ``wall_s``, ``eval_episodes``, ``eval_success_rate``,
+``eval_return_mean``), one file per seed. The table gives, per group, seed and requested env
+step, the success with its 95 % Wilson interval over that evaluation's episodes, the mean return
+and the wall-clock minutes to get there; the figure plots success and return against env steps
+and against wall-clock minutes.
+
+Usage::
+
+    python benchmarks/compare_curves.py \\
+        --group "float32=results/mo/retnorm-entropy1e-2/seed*/curve.csv" \\
+        --group "bfloat16=results/mo_bf16/retnorm-entropy1e-2-bf16/seed*/curve.csv" \\
+        --at 11010 25010 --out results/precision
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import glob
+from pathlib import Path
+
+from auv_ray.evaluation.stats import wilson_interval
+
+
+def read_curve(path: Path) -> list[dict[str, float]]:
+    with path.open() as f:
+        return [
+            {key: float(value) for key, value in row.items() if value} for row in csv.DictReader(f)
+        ]
+
+
+def parse_group(text: str) -> tuple[str, list[Path]]:
+    label, sep, pattern = text.partition("=")
+    if not sep or not label or not pattern:
+        raise argparse.ArgumentTypeError(f"--group must be LABEL=GLOB, got {text!r}")
+    paths = sorted(Path(p) for p in glob.glob(pattern))
+    if not paths:
+        raise argparse.ArgumentTypeError(f"--group {label}: no files match {pattern!r}")
+    return label, paths
+
+
+def table_rows(groups: dict[str, list[Path]], at: list[int]) -> list[dict]:
+    rows = []
+    for label, paths in groups.items():
+        for path in paths:
+            by_step = {int(r["env_steps"]): r for r in read_curve(path)}
+            for step in at:
+                if step not in by_step:
+                    continue
+                r = by_step[step]
+                episodes = int(r["eval_episodes"])
+                successes = round(r["eval_success_rate"] * episodes)
+                interval = wilson_interval(successes, episodes)
+                rows.append(
+                    {
+                        "group": label,
+                        "curve": path.parent.name,
+                        "env_steps": step,
+                        "episodes": episodes,
+                        "success": successes / episodes,
+                        "success_ci_low": interval.ci_low,
+                        "success_ci_high": interval.ci_high,
+                        "return_mean": r["eval_return_mean"],
+                        "wall_min": r["wall_s"] / 60.0,
+                    }
+                )
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = [
+        "| group | curve | env steps | success [95 % CI] | return | wall [min] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['group']} | {r['curve']} | {r['env_steps']:,} | {r['success']:.0%} "
+            f"[{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}] ({r['episodes']} ep.) | "
+            f"{r['return_mean']:+.0f} | {r['wall_min']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot(groups: dict[str, list[Path]], png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7))
+    colors = plt.get_cmap("tab10").colors
+    for index, (label, paths) in enumerate(groups.items()):
+        for path, style in zip(paths, ("o-", "s--", "^:", "d-."), strict=False):
+            data = read_curve(path)
+            steps = [r["env_steps"] for r in data]
+            minutes = [r["wall_s"] / 60.0 for r in data]
+            name = f"{label} {path.parent.name}"
+            for row, key in enumerate(("eval_success_rate", "eval_return_mean")):
+                values = [r[key] for r in data]
+                kwargs = {"color": colors[index % len(colors)], "ms": 3, "lw": 1}
+                axes[row, 0].plot(steps, values, style, label=name, **kwargs)
+                axes[row, 1].plot(minutes, values, style, label=name, **kwargs)
+    for col, xlabel in enumerate(("env steps (prefill included)", "wall-clock minutes")):
+        axes[0, col].set_ylabel("greedy success rate")
+        axes[1, col].set_ylabel("greedy return")
+        axes[1, col].set_xlabel(xlabel)
+    axes[0, 1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--group", type=parse_group, action="append", required=True)
+    parser.add_argument("--at", type=int, nargs="+", required=True, help="env steps to tabulate")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    groups = dict(args.group)
+    if len(groups) != len(args.group):
+        parser.error("--group labels must be distinct")
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = table_rows(groups, args.at)
+    with (args.out / "comparison.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["group"])
+        writer.writeheader()
+        writer.writerows(rows)
+    text = markdown(rows)
+    (args.out / "comparison.md").write_text(text)
+    plot(groups, args.out / "curves.png")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
