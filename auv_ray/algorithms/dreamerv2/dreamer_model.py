@@ -39,6 +39,11 @@ backpropagates through the dynamics into the actor but gives the world model no 
 critic sees detached features. The initial weights and every sample come from
 ``model_config["seed"]``: weights are drawn under a forked global RNG seeded with it, samples
 from per-device ``torch.Generator``s (state in :meth:`DreamerV2Model.get_rng_state`).
+
+Precision: with ``precision="bfloat16"`` the losses run under ``torch.autocast`` to bfloat16, so
+matrix products and convolutions take bfloat16 inputs; every network returns float32 (heads,
+actor, decoder, latent logits), the GRU's norm, gates and state h are float32, and so are the
+distributions, λ-returns and losses. Acting (:meth:`act`) always runs in float32.
 """
 
 from __future__ import annotations
