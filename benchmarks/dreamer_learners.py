@@ -62,6 +62,7 @@ def learner_group(num_learners: int, args):
             horizon_H=args.horizon,
             prefill_steps=args.batch * args.length,
             torch_num_threads=args.threads,
+            precision=args.precision,
         )
         .learners(num_learners=num_learners)
         .debugging(seed=0)
@@ -77,6 +78,7 @@ def main() -> None:
     parser.add_argument("--horizon", type=int, default=15)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1, help="torch threads per learner")
+    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32")
     args = parser.parse_args()
     if args.batch % 2:
         parser.error(f"--batch must be even (two learners take half each), got {args.batch}")
@@ -101,7 +103,8 @@ def main() -> None:
     finally:
         ray.shutdown()
     print(
-        f"\n{args.size}, B={args.batch} L={args.length} H={args.horizon}, {args.threads} torch "
+        f"\n{args.size}, {args.precision}, B={args.batch} L={args.length} H={args.horizon}, "
+        f"{args.threads} torch "
         f"thread(s) per learner, {args.repeats} interleaved repeats, load average "
         f"{loads[0]:.1f} → {loads[1]:.1f}"
     )
