@@ -32,6 +32,11 @@ def read_curve(path: Path) -> list[dict[str, float]]:
         ]
 
 
+def curve_name(path: Path) -> str:
+    """``seed0`` for ``.../seed0/curve.csv``, else the file's stem (``dreamerv2_seed0``)."""
+    return path.parent.name if path.name == "curve.csv" else path.stem
+
+
 def parse_group(text: str) -> tuple[str, list[Path]]:
     label, sep, pattern = text.partition("=")
     if not sep or not label or not pattern:
@@ -57,7 +62,7 @@ def table_rows(groups: dict[str, list[Path]], at: list[int]) -> list[dict]:
                 rows.append(
                     {
                         "group": label,
-                        "curve": path.parent.name,
+                        "curve": curve_name(path),
                         "env_steps": step,
                         "episodes": episodes,
                         "success": successes / episodes,
@@ -84,7 +89,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(groups: dict[str, list[Path]], png: Path) -> None:
+def plot(groups: dict[str, list[Path]], png: Path, until: int | None, title: str | None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,10 +99,10 @@ def plot(groups: dict[str, list[Path]], png: Path) -> None:
     colors = plt.get_cmap("tab10").colors
     for index, (label, paths) in enumerate(groups.items()):
         for path, style in zip(paths, ("o-", "s--", "^:", "d-."), strict=False):
-            data = read_curve(path)
+            data = [r for r in read_curve(path) if until is None or r["env_steps"] <= until]
             steps = [r["env_steps"] for r in data]
             minutes = [r["wall_s"] / 60.0 for r in data]
-            name = f"{label} {path.parent.name}"
+            name = f"{label} {curve_name(path)}"
             for row, key in enumerate(("eval_success_rate", "eval_return_mean")):
                 values = [r[key] for r in data]
                 kwargs = {"color": colors[index % len(colors)], "ms": 3, "lw": 1}
@@ -108,6 +113,8 @@ def plot(groups: dict[str, list[Path]], png: Path) -> None:
         axes[1, col].set_ylabel("greedy return")
         axes[1, col].set_xlabel(xlabel)
     axes[0, 1].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(png, dpi=90)
     plt.close(fig)
@@ -118,6 +125,8 @@ def main() -> None:
     parser.add_argument("--group", type=parse_group, action="append", required=True)
     parser.add_argument("--at", type=int, nargs="+", required=True, help="env steps to tabulate")
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--until", type=int, help="plot env steps up to this many only")
+    parser.add_argument("--title", help="figure title")
     args = parser.parse_args()
     groups = dict(args.group)
     if len(groups) != len(args.group):
@@ -130,7 +139,7 @@ def main() -> None:
         writer.writerows(rows)
     text = markdown(rows)
     (args.out / "comparison.md").write_text(text)
-    plot(groups, args.out / "curves.png")
+    plot(groups, args.out / "curves.png", args.until, args.title)
     print(text)
 
 
