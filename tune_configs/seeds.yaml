@@ -94,6 +94,8 @@ budgets:
           prefill_steps: 3000         # official 10000; 5000 left 202 updates by 6 k steps (0 %)
           train_every: 5              # official 5; every 10 (the old setting) was at 0 % by 6 k
           replay_capacity: 200000     # 148 B/row, 30 MB per trial (checked at setup)
+          # precision: bfloat16       # ~30 % less wall time where the CPU has AMX or AVX-512 BF16
+          #                           # (README, "Mixed precision"); emulated, slower, elsewhere
         reporting: {min_sample_timesteps_per_iteration: 1000}
       ppo:
         env_runners: {num_envs_per_env_runner: 4}
@@ -116,6 +118,8 @@ budgets:
           actor_lr: 1.0e-5
           critic_lr: 1.0e-5
           replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)
+          # precision: bfloat16     # official V2 trains in mixed precision on GPUs; not yet
+          #                         # measured on one here
       ppo:
         env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
         training: {train_batch_size_per_learner: 8192, minibatch_size: 256}
