@@ -170,7 +170,7 @@ ARMS = (
     ),
     _probe(
         "retnorm-entropy1e-2-bf16",
-        "retnorm-entropy1e-2 with bfloat16 mixed precision (same maths, faster updates)",
+        "retnorm-entropy1e-2 with bfloat16 mixed precision (matrix products in bfloat16)",
         {"return_normalization": True, "actor_entropy": 1e-2, "precision": "bfloat16"},
     ),
     _probe(
