@@ -33,6 +33,7 @@ from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME  # noqa: E402
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
 from auv_ray.algorithms.dreamerv2.dreamerv2 import flatten_batch  # noqa: E402
+from auv_ray.algorithms.dreamerv2.loss_config import PRECISIONS  # noqa: E402
 from auv_ray.experiments.environments import register_experiment_env  # noqa: E402
 
 
@@ -81,7 +82,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--updates", type=int, default=10)
     parser.add_argument("--device", choices=("cuda", "cpu"), default="cuda")
-    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32")
+    parser.add_argument("--precision", choices=PRECISIONS, default="float32")
     args = parser.parse_args()
     if args.device == "cuda" and not torch.cuda.is_available():
         parser.error("--device cuda: torch sees no CUDA device")

@@ -32,6 +32,7 @@ from ray.rllib.policy.sample_batch import SampleBatch  # noqa: E402
 from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME  # noqa: E402
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
+from auv_ray.algorithms.dreamerv2.loss_config import PRECISIONS  # noqa: E402
 
 OBS_SPACE = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
 ACTION_SPACE = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -78,7 +79,7 @@ def main() -> None:
     parser.add_argument("--horizon", type=int, default=15)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1, help="torch threads per learner")
-    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32")
+    parser.add_argument("--precision", choices=PRECISIONS, default="float32")
     args = parser.parse_args()
     if args.batch % 2:
         parser.error(f"--batch must be even (two learners take half each), got {args.batch}")

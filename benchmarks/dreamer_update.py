@@ -167,9 +167,9 @@ def ours_update_fn(
         for name, module in parts.items()
     }
     params = {name: list(module.parameters()) for name, module in parts.items()}
-    hyper = (
-        {"horizon": horizon} if precision is None else {"horizon": horizon, "precision": precision}
-    )
+    hyper = {"horizon": horizon}
+    if precision is not None:
+        hyper["precision"] = precision
 
     def update() -> None:
         with record_function("bench/forward"):
