@@ -22,14 +22,12 @@ import csv
 import glob
 from pathlib import Path
 
+from dreamer_ablation import read_curve
+
 from auv_ray.evaluation.stats import wilson_interval
 
-
-def read_curve(path: Path) -> list[dict[str, float]]:
-    with path.open() as f:
-        return [
-            {key: float(value) for key, value in row.items() if value} for row in csv.DictReader(f)
-        ]
+#: label -> [(curve file, its rows)], one file per seed.
+Groups = dict[str, list[tuple[Path, list[dict]]]]
 
 
 def curve_name(path: Path) -> str:
@@ -47,16 +45,16 @@ def parse_group(text: str) -> tuple[str, list[Path]]:
     return label, paths
 
 
-def table_rows(groups: dict[str, list[Path]], at: list[int]) -> list[dict]:
+def table_rows(groups: Groups, at: list[int]) -> list[dict]:
     rows = []
-    for label, paths in groups.items():
-        for path in paths:
-            by_step = {int(r["env_steps"]): r for r in read_curve(path)}
+    for label, curves in groups.items():
+        for path, data in curves:
+            by_step = {r["env_steps"]: r for r in data}
             for step in at:
                 if step not in by_step:
                     continue
                 r = by_step[step]
-                episodes = int(r["eval_episodes"])
+                episodes = r["eval_episodes"]
                 successes = round(r["eval_success_rate"] * episodes)
                 interval = wilson_interval(successes, episodes)
                 rows.append(
@@ -89,7 +87,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(groups: dict[str, list[Path]], png: Path, until: int | None, title: str | None) -> None:
+def plot(groups: Groups, png: Path, until: int | None, title: str | None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -97,9 +95,9 @@ def plot(groups: dict[str, list[Path]], png: Path, until: int | None, title: str
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 7))
     colors = plt.get_cmap("tab10").colors
-    for index, (label, paths) in enumerate(groups.items()):
-        for path, style in zip(paths, ("o-", "s--", "^:", "d-."), strict=False):
-            data = [r for r in read_curve(path) if until is None or r["env_steps"] <= until]
+    for index, (label, curves) in enumerate(groups.items()):
+        for (path, all_rows), style in zip(curves, ("o-", "s--", "^:", "d-."), strict=False):
+            data = [r for r in all_rows if until is None or r["env_steps"] <= until]
             steps = [r["env_steps"] for r in data]
             minutes = [r["wall_s"] / 60.0 for r in data]
             name = f"{label} {curve_name(path)}"
@@ -128,7 +126,7 @@ def main() -> None:
     parser.add_argument("--until", type=int, help="plot env steps up to this many only")
     parser.add_argument("--title", help="figure title")
     args = parser.parse_args()
-    groups = dict(args.group)
+    groups = {label: [(path, read_curve(path)) for path in paths] for label, paths in args.group}
     if len(groups) != len(args.group):
         parser.error("--group labels must be distinct")
     args.out.mkdir(parents=True, exist_ok=True)

@@ -323,7 +323,7 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     interrupted_swap = checkpoint.with_name(checkpoint.name + ".old")  # see _save
     if not checkpoint.is_dir() and interrupted_swap.is_dir():
         interrupted_swap.rename(checkpoint)
-    rows = _read_curve(out / "curve.csv") if checkpoint.is_dir() else []
+    rows = read_curve(out / "curve.csv") if checkpoint.is_dir() else []
     if rows and rows[-1]["env_steps"] >= args.env_steps:
         print(f"{arm.name} seed {seed}: already at {rows[-1]['env_steps']} env steps", flush=True)
         ray.shutdown()
@@ -399,7 +399,7 @@ def widen_last_evaluation(arm: Arm, seed: int, args) -> None:
     torch.set_num_threads(1)
     task = TASKS[args.task]
     out = args.out / arm.name / f"seed{seed}"
-    rows = _read_curve(out / "curve.csv")
+    rows = read_curve(out / "curve.csv")
     if not rows or not (out / "checkpoint").is_dir():
         raise SystemExit(f"{out}: no curve.csv and checkpoint to widen")
     last = rows[-1]
@@ -442,7 +442,8 @@ def _write_curve_beside(path: Path, rows: list[dict]) -> Path:
     return fresh
 
 
-def _read_curve(path: Path) -> list[dict]:
+def read_curve(path: Path) -> list[dict]:
+    """Rows of an arm-seed's ``curve.csv`` (counts as int, the rest float); [] if absent."""
     if not path.is_file():
         return []
     with path.open(newline="") as f:
