@@ -44,7 +44,8 @@ class OneHotStraightThrough:
         )
         # −log(−log u) + logits, computed in place on the fresh uniform draw.
         gumbel = uniform.clamp_(1e-20, 1.0 - 1e-7).log_().neg_().log_().neg_()
-        index = torch.argmax(gumbel.add_(self.logits.detach()), dim=-1)
+        # max(...).indices: the same index as argmax, and faster over a short class axis on CPU.
+        index = gumbel.add_(self.logits.detach()).max(dim=-1).indices
         return self._straight_through(index)
 
     def mode(self) -> torch.Tensor:

@@ -411,7 +411,7 @@ class DreamerV2Model(nn.Module):
         wm = self.world_model
         with frozen(wm):
             traj = wm.imagine(start, policy, cfg.horizon, generator)
-            features_N_H1 = _autocast_input(traj["features"])
+            features_N_H1 = traj["features"]
             # Heads on the same features share one first-layer product (slow critic frozen too).
             heads = [wm.reward_head, self.slow_critic]
             heads += [wm.continue_head] if cfg.pred_continue else []
@@ -535,15 +535,6 @@ class DreamerV2Model(nn.Module):
         out["reward"] = wm.reward_head(features_B_T)
         out["continue"] = torch.sigmoid(wm.continue_head(features_B_T))
         return out
-
-
-def _autocast_input(x: torch.Tensor) -> torch.Tensor:
-    """``x`` in the autocast dtype when autocast is on (else ``x``): the same values the products
-    would cast it to, cast once for every consumer instead of once per consumer."""
-    device = x.device.type
-    if torch.is_autocast_enabled(device):
-        return x.to(torch.get_autocast_dtype(device))
-    return x
 
 
 def model_summary(model: DreamerV2Model) -> str:

@@ -15,6 +15,7 @@ import torch
 from torch import nn
 from torch.profiler import record_function
 
+from auv_ray.algorithms.dreamerv2.autocast import autocast_input
 from auv_ray.algorithms.dreamerv2.model_sizes import ModelSize
 from auv_ray.algorithms.dreamerv2.networks.decoder import MultiDecoder
 from auv_ray.algorithms.dreamerv2.networks.encoder import MultiEncoder
@@ -208,7 +209,9 @@ class WorldModel(nn.Module):
         Returns:
             ``h``, ``z`` ``[N, H+1, ...]`` (s_0 = start), ``features`` ``[N, H+1, F]``,
             ``actions`` ``[N, H+1, A]`` (actions[:, 0] = 0, actions[:, t+1] sampled at s_t),
-            ``policy_params`` ``[N, H, P]`` (policy at s_0..s_{H−1}).
+            ``policy_params`` ``[N, H, P]`` (policy at s_0..s_{H−1}). Under autocast, ``h``,
+            ``z`` and ``features`` are in the autocast dtype (the dtype every product reads them
+            in); the GRU still carries h in float32 from step to step.
         """
         if horizon < 1:
             raise ValueError(f"imagination horizon must be >= 1, got {horizon}")
@@ -216,14 +219,15 @@ class WorldModel(nn.Module):
             return self._imagine(start_state, policy, horizon, generator)
 
     def _imagine(self, start_state, policy: Policy, horizon: int, generator) -> dict:
-        # Each step's features are built once: the policy reads them (detached) and the stack of
-        # them is the trajectory's features; h and z are views of it.
+        # Each step's features are built once, in the dtype the products read them in: the policy
+        # reads them (detached) and the stack of them is the trajectory's features; h and z are
+        # views of it.
         state = {"h": start_state["h"], "z": start_state["z"]}
-        features, actions, params = [self.features(state)], [], []
+        features, actions, params = [autocast_input(self.features(state))], [], []
         for _ in range(horizon):
             action, policy_params = policy(features[-1].detach())
             state = self.rssm.img_step(state, action, sample=True, generator=generator)
-            features.append(self.features(state))
+            features.append(autocast_input(self.features(state)))
             actions.append(action)
             params.append(policy_params)
         features_N_H1 = torch.stack(features, dim=1)
