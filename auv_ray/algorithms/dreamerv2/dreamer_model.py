@@ -43,7 +43,9 @@ from per-device ``torch.Generator``s (state in :meth:`DreamerV2Model.get_rng_sta
 Precision: with ``precision="bfloat16"`` the losses run under ``torch.autocast`` to bfloat16, so
 matrix products and convolutions take bfloat16 inputs; every network returns float32 (heads,
 actor, decoder, latent logits), the GRU's norm, gates and state h are float32, and so are the
-distributions, λ-returns and losses. Acting (:meth:`act`) always runs in float32.
+distributions, λ-returns and losses. The posterior scan's step-by-step products (B rows each)
+stay in float32, where bfloat16's casts would cost more than they save. Acting (:meth:`act`)
+always runs in float32.
 """
 
 from __future__ import annotations

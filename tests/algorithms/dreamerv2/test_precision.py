@@ -65,18 +65,30 @@ def test_bfloat16_losses_and_gradients_follow_float32(obs_space, action_space):
 
 def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32():
     model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
-    seen: dict[str, set] = {"img_in": set(), "gru": set(), "actor": set()}
     rssm = model.world_model.rssm
-    rssm.img_in.register_forward_hook(lambda m, i, out: seen["img_in"].add(out.dtype))
-    rssm.gru.register_forward_hook(lambda m, i, out: seen["gru"].add(out.dtype))
-    model.actor.net.net[0].register_forward_hook(lambda m, i, out: seen["actor"].add(out.dtype))
+    # img_in: imagination's input layer; obs_dist: the posterior scan's output layer.
+    layers = {
+        "img_in": rssm.img_in,
+        "obs_dist": rssm.obs_dist,
+        "gru": rssm.gru,
+        "actor": model.actor.net.net[0],
+    }
+    seen: dict[str, set] = {name: set() for name in layers}
+    for name, layer in layers.items():
+        layer.register_forward_hook(lambda m, i, out, name=name: seen[name].add(out.dtype))
     batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 5)
     model.compute_losses(batch, {"horizon": 3, "precision": "bfloat16"})
-    assert seen == {"img_in": {torch.bfloat16}, "gru": {torch.float32}, "actor": {torch.bfloat16}}
+    # The B-row products of the posterior scan stay in float32 (casts would cost more).
+    assert seen == {
+        "img_in": {torch.bfloat16},
+        "obs_dist": {torch.float32},
+        "gru": {torch.float32},
+        "actor": {torch.bfloat16},
+    }
     for values in seen.values():
         values.clear()
     model.compute_losses(batch, {"horizon": 3})
-    assert seen == {"img_in": {torch.float32}, "gru": {torch.float32}, "actor": {torch.float32}}
+    assert seen == {name: {torch.float32} for name in layers}
     assert not torch.is_autocast_enabled("cpu")  # the context ends with the update
 
 

@@ -137,7 +137,8 @@ class RSSM(nn.Module):
 
         Mathematically identical to L calls of :meth:`obs_step`; the parts of the input layers
         that depend only on known inputs (embed, actions) are computed for all steps at once, and
-        the prior logits (a function of h only) after the scan.
+        the prior logits (a function of h only) after the scan. Under bfloat16 autocast those
+        batched products take bfloat16; the step-by-step recurrence stays in float32.
         """
         batch, length = embed_B_L.shape[:2]
         if state is None:
@@ -157,19 +158,22 @@ class RSSM(nn.Module):
         # the reset multiply only at steps where some row starts (×1 changes nothing).
         resets = is_first_B_L.detach().bool().any(0).tolist()
         keeps, action_ins, embed_ins = (
-            x.unbind(1) for x in (keep_B_L, action_in_B_L, embed_in_B_L)
+            x.float().unbind(1) for x in (keep_B_L, action_in_B_L, embed_in_B_L)
         )
-        for t in range(length):
-            if resets[t]:
-                h = h * keeps[t]
-                z = z * keeps[t]
-            x = F.elu(F.linear(z, w_img_z) + action_ins[t])
-            h = self.gru(x, h)
-            logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t])).float()
-            z = self.sample_latent(logits, sample, generator)
-            hs.append(h)
-            zs.append(z)
-            post_logits.append(logits)
+        # Each step's products have only B rows, where the casts of bfloat16 autocast cost more
+        # than they save: the scan runs in float32 (autocast off; no-op without autocast).
+        with torch.autocast(embed_B_L.device.type, enabled=False):
+            for t in range(length):
+                if resets[t]:
+                    h = h * keeps[t]
+                    z = z * keeps[t]
+                x = F.elu(F.linear(z, w_img_z) + action_ins[t])
+                h = self.gru(x, h)
+                logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t]))
+                z = self.sample_latent(logits, sample, generator)
+                hs.append(h)
+                zs.append(z)
+                post_logits.append(logits)
         h_B_L = torch.stack(hs, dim=1)
         return {
             "h": h_B_L,
