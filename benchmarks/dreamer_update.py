@@ -20,7 +20,8 @@ speed-up is measured in the same run; it too is compared with RLlib (which stays
 
 ``--baseline-tree DIR`` adds a third contender: the same update built from another checkout of
 this repository (e.g. a ``git worktree`` of an older commit), interleaved with the rest, so that a
-change is measured as a ratio against its predecessor in one run.
+change is measured as a ratio against its predecessor in one run. The baseline runs its own
+default precision (float32); with ``--bf16`` the table also gives bfloat16 against it.
 
 The per-part table comes from one ``torch.profiler`` pass per row (after the timed updates):
 milliseconds inside the model's ``dreamer/*`` ranges (encoder, RSSM posterior scan, decoder,
@@ -347,6 +348,8 @@ def _ratios(times: dict, params: int, rllib_params: int | None) -> dict:
     if "bf16" in times:
         out["bf16_s"] = statistics.median(times["bf16"])
         out["bf16_speedup"] = median_ratio(times["ours"], times["bf16"])
+        if "baseline" in times:
+            out["bf16_vs_baseline"] = median_ratio(times["baseline"], times["bf16"])
     if "rllib" in times:
         out["rllib_s"] = statistics.median(times["rllib"])
         for prefix, name in (("", "ours"), ("bf16_", "bf16")):
@@ -390,6 +393,8 @@ def format_row(row: dict, steps: int) -> str:
         ]
     if "bf16_s" in row:
         cells += [f"{row['bf16_s']:.3f}", f"{row['bf16_speedup']:.2f}×"]
+        if "bf16_vs_baseline" in row:
+            cells.append(f"{row['bf16_vs_baseline']:.2f}×")
         if "bf16_ratio" in row:
             cells += [f"{row['bf16_ratio']:.2f}×", f"{row['bf16_per_param']:.2f}×"]
     if "peak_gib" in row:
@@ -409,20 +414,7 @@ def print_tables(rows: list[dict], args) -> None:
         f"{args.repeats} interleaved repeats after {args.warmup} warm-up; ratios = medians of "
         "per-repeat ratios; load = 1-min load average during the row"
     )
-    header = ["preset", "obs", "params", "s/update", "replayed steps/s"]
-    if "vs_baseline" in rows[0]:
-        header += ["baseline s/update", "speed-up vs baseline"]
-    if "rllib_s" in rows[0]:
-        header += ["RLlib DV3 size (params)", "RLlib s/update", "speed-up", "per param"]
-    if "bf16_s" in rows[0]:
-        header += ["bf16 s/update", "bf16 vs float32"]
-        if "bf16_ratio" in rows[0]:
-            header += ["bf16 vs RLlib", "bf16 per param"]
-    if "peak_gib" in rows[0]:
-        header.append("peak GPU memory [GiB]")
-    if "bf16_peak_gib" in rows[0]:
-        header.append("bf16 peak GPU memory [GiB]")
-    header.append("load avg")
+    header = _header(rows[0])
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for row in rows:
@@ -442,6 +434,27 @@ def print_tables(rows: list[dict], args) -> None:
         ):
             if key in row:
                 print(_parts_row(row, code, row[key], labels))
+
+
+def _header(row: dict) -> list[str]:
+    """Column names of the timing table, in :func:`format_row`'s order."""
+    header = ["preset", "obs", "params", "s/update", "replayed steps/s"]
+    if "vs_baseline" in row:
+        header += ["baseline s/update", "speed-up vs baseline"]
+    if "rllib_s" in row:
+        header += ["RLlib DV3 size (params)", "RLlib s/update", "speed-up", "per param"]
+    if "bf16_s" in row:
+        header += ["bf16 s/update", "bf16 vs float32"]
+        if "bf16_vs_baseline" in row:
+            header.append("bf16 vs baseline")
+        if "bf16_ratio" in row:
+            header += ["bf16 vs RLlib", "bf16 per param"]
+    if "peak_gib" in row:
+        header.append("peak GPU memory [GiB]")
+    if "bf16_peak_gib" in row:
+        header.append("bf16 peak GPU memory [GiB]")
+    header.append("load avg")
+    return header
 
 
 def _parts_row(row: dict, code: str, parts: dict, labels: list[str]) -> str:
