@@ -535,17 +535,10 @@ def _launch(arm: str, seed: int, args) -> int:
     return code
 
 
-def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return math.nan, math.nan
-    ci = binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
-    return float(ci.low), float(ci.high)
-
-
 def summarize(args) -> None:
     """``ablation.csv`` / ``ablation.md`` (one row per arm-seed) and ``curves.png``."""
+    from auv_ray.evaluation.stats import wilson_interval
+
     results = args.results_dir or args.out
     results.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -554,7 +547,8 @@ def summarize(args) -> None:
             data = json.loads(final.read_text())
             successes = int(sum(data["episodes"]["successes"]))
             n = len(data["episodes"]["successes"])
-            low, high = wilson_interval(successes, n)
+            interval = wilson_interval(successes, n)
+            low, high = interval.ci_low, interval.ci_high
             rows.append(
                 {
                     "arm": arm.name,

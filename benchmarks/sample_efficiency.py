@@ -50,7 +50,15 @@ COLUMNS = (
 
 
 def _evaluation_row(
-    algorithm, seed, milestone, env_steps, successes: int, episodes: int, return_mean, wall_s
+    *,
+    algorithm: str,
+    seed: int,
+    milestone: int,
+    env_steps: int,
+    successes: int,
+    episodes: int,
+    return_mean: float,
+    wall_s: float,
 ) -> dict:
     from auv_ray.evaluation.stats import wilson_interval
 
@@ -129,14 +137,14 @@ def train_ppo(seed: int, args) -> None:
             seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
             returns, successes = greedy_episodes(module, eval_env, seeds)
             row = _evaluation_row(
-                "ppo",
-                seed,
-                milestone,
-                env_steps,
-                int(sum(successes)),
-                len(successes),
-                np.mean(returns),
-                time.time() - start,
+                algorithm="ppo",
+                seed=seed,
+                milestone=milestone,
+                env_steps=env_steps,
+                successes=int(sum(successes)),
+                episodes=len(successes),
+                return_mean=np.mean(returns),
+                wall_s=time.time() - start,
             )
             _append_row(rows_path, row)
             print(json.dumps(row), flush=True)
@@ -157,14 +165,14 @@ def dreamer_rows(dreamer_dir: Path, episodes: int) -> list[dict]:
             env_steps = int(record["env_steps"])
             rows.append(
                 _evaluation_row(
-                    "dreamerv2",
-                    seed,
-                    env_steps,
-                    env_steps,
-                    round(float(record["eval_success_rate"]) * episodes),
-                    episodes,
-                    record["eval_return_mean"],
-                    record["wall_s"],
+                    algorithm="dreamerv2",
+                    seed=seed,
+                    milestone=env_steps,
+                    env_steps=env_steps,
+                    successes=round(float(record["eval_success_rate"]) * episodes),
+                    episodes=episodes,
+                    return_mean=float(record["eval_return_mean"]),
+                    wall_s=float(record["wall_s"]),
                 )
             )
     return rows
