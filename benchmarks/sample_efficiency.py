@@ -153,29 +153,33 @@ def train_ppo(seed: int, args) -> None:
         ray.shutdown()
 
 
-def dreamer_rows(dreamer_dir: Path, episodes: int) -> list[dict]:
-    """DreamerV2 evaluations with ``episodes`` episodes from a ``dreamer_ablation.py`` arm folder
-    (its ``seed<k>/curve.csv``)."""
-    rows = []
-    for curve in sorted(dreamer_dir.glob("seed*/curve.csv")):
-        seed = int(curve.parent.name.removeprefix("seed"))
-        for record in _read_rows(curve):
-            if record.get("eval_episodes") != str(episodes):
-                continue
-            env_steps = int(record["env_steps"])
-            rows.append(
-                _evaluation_row(
-                    algorithm="dreamerv2",
-                    seed=seed,
-                    milestone=env_steps,
-                    env_steps=env_steps,
-                    successes=round(float(record["eval_success_rate"]) * episodes),
-                    episodes=episodes,
-                    return_mean=float(record["eval_return_mean"]),
-                    wall_s=float(record["wall_s"]),
-                )
-            )
-    return rows
+def dreamer_curves(dreamer_dir: Path) -> dict[int, list[dict]]:
+    """Seed → rows of its ``seed<k>/curve.csv`` in a ``dreamer_ablation.py`` arm folder."""
+    from dreamer_ablation import read_curve
+
+    return {
+        int(curve.parent.name.removeprefix("seed")): read_curve(curve)
+        for curve in sorted(dreamer_dir.glob("seed*/curve.csv"))
+    }
+
+
+def dreamer_rows(curves: dict[int, list[dict]], episodes: int) -> list[dict]:
+    """DreamerV2 evaluations with ``episodes`` episodes from :func:`dreamer_curves`."""
+    return [
+        _evaluation_row(
+            algorithm="dreamerv2",
+            seed=seed,
+            milestone=record["env_steps"],
+            env_steps=record["env_steps"],
+            successes=round(record["eval_success_rate"] * episodes),
+            episodes=episodes,
+            return_mean=record["eval_return_mean"],
+            wall_s=record["wall_s"],
+        )
+        for seed, records in curves.items()
+        for record in records
+        if record.get("eval_episodes") == episodes
+    ]
 
 
 def summarize(args) -> None:
@@ -185,8 +189,8 @@ def summarize(args) -> None:
         {k: (v if k == "algorithm" else float(v)) for k, v in r.items()}
         for r in _read_rows(args.out / "ppo.csv")
     ]
-    if args.dreamer_dir:
-        rows += dreamer_rows(args.dreamer_dir, args.episodes)
+    curves = dreamer_curves(args.dreamer_dir) if args.dreamer_dir else {}
+    rows += dreamer_rows(curves, args.episodes)
     if not rows:
         raise SystemExit(f"no evaluations under {args.out}")
     rows.sort(key=lambda r: (r["algorithm"], r["seed"], r["env_steps"]))
@@ -207,23 +211,10 @@ def summarize(args) -> None:
     ]
     (results / "comparison.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    curves = _dreamer_curves(args.dreamer_dir) if args.dreamer_dir else {}
     _plot(rows, curves, results / "comparison.png", args.title)
 
 
-def _dreamer_curves(dreamer_dir: Path) -> dict[int, tuple[list[int], list[float]]]:
-    """Every DreamerV2 evaluation (whatever its episode count) per seed: env steps, success."""
-    curves = {}
-    for curve in sorted(dreamer_dir.glob("seed*/curve.csv")):
-        records = _read_rows(curve)
-        curves[int(curve.parent.name.removeprefix("seed"))] = (
-            [int(r["env_steps"]) for r in records],
-            [float(r["eval_success_rate"]) for r in records],
-        )
-    return curves
-
-
-def _plot(rows: list[dict], curves: dict, png: Path, title: str) -> None:
+def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -245,10 +236,10 @@ def _plot(rows: list[dict], curves: dict, png: Path, title: str) -> None:
             capsize=3,
             label=f"{algorithm} seed {int(seed)}",
         )
-    for seed, (steps, success) in curves.items():
+    for seed, records in curves.items():
         ax.plot(
-            steps,
-            100 * np.asarray(success),
+            [r["env_steps"] for r in records],
+            [100 * r["eval_success_rate"] for r in records],
             ("o-", "s--", "^:")[seed % 3],
             color=colors["dreamerv2"],
             alpha=0.35,
