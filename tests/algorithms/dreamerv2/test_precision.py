@@ -92,25 +92,25 @@ def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32()
     assert not torch.is_autocast_enabled("cpu")  # the context ends with the update
 
 
-def test_imagined_features_are_cast_once_and_shared_by_actor_and_heads():
+def test_imagined_features_are_cast_once_and_shared_by_actor_and_critic():
     model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
-    inputs: dict[str, list] = {"actor": [], "heads": []}
+    inputs: dict[str, list] = {"actor": [], "critic": []}
     model.actor.net.net[0].register_forward_pre_hook(
         lambda m, args: inputs["actor"].append(args[0])
     )
     model.critic.net.net[0].register_forward_pre_hook(
-        lambda m, args: inputs["heads"].append(args[0])
+        lambda m, args: inputs["critic"].append(args[0])
     )
     batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 5)
     model.compute_losses(batch, {"horizon": 3, "precision": "bfloat16"})
     # Every imagined step hands the actor features already in bfloat16 (not a float32 tensor
     # that its first layer would cast again), and the critic reads the same dtype.
     assert len(inputs["actor"]) == 3
-    assert {x.dtype for x in inputs["actor"] + inputs["heads"]} == {torch.bfloat16}
+    assert {x.dtype for x in inputs["actor"] + inputs["critic"]} == {torch.bfloat16}
     inputs["actor"].clear()
-    inputs["heads"].clear()
+    inputs["critic"].clear()
     model.compute_losses(batch, {"horizon": 3})
-    assert {x.dtype for x in inputs["actor"] + inputs["heads"]} == {torch.float32}
+    assert {x.dtype for x in inputs["actor"] + inputs["critic"]} == {torch.float32}
 
 
 def test_bfloat16_is_deterministic_for_a_seed():
