@@ -35,17 +35,19 @@ class OneHotStraightThrough:
         self.probs = self.log_probs.exp()
 
     def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
-        """One-hot sample whose gradient is the gradient of ``probs`` (straight-through)."""
+        """One-hot sample whose gradient is the gradient of ``probs`` (straight-through).
+
+        Drawn by inverse CDF: one uniform per categorical, scaled to the total mass of the
+        cumulative sum, so float rounding in the sum never selects a class of zero probability.
+        One uniform per categorical instead of one per class (Gumbel-max) costs about a third.
+        """
+        cdf = self.probs.detach().cumsum(-1)
         uniform = torch.rand(
-            self.logits.shape,
-            generator=generator,
-            device=self.logits.device,
-            dtype=self.logits.dtype,
-        )
-        # −log(−log u) + logits, computed in place on the fresh uniform draw.
-        gumbel = uniform.clamp_(1e-20, 1.0 - 1e-7).log_().neg_().log_().neg_()
-        # max(...).indices: the same index as argmax, and faster over a short class axis on CPU.
-        index = gumbel.add_(self.logits.detach()).max(dim=-1).indices
+            cdf.shape[:-1] + (1,), generator=generator, device=cdf.device, dtype=cdf.dtype
+        ).mul_(cdf[..., -1:])
+        # The number of classes whose cumulative mass is at most u is the sampled index; the
+        # clamp only guards u rounding up onto the total.
+        index = (cdf <= uniform).sum(-1).clamp_(max=cdf.shape[-1] - 1)
         return self._straight_through(index)
 
     def mode(self) -> torch.Tensor:

@@ -34,6 +34,25 @@ def test_one_hot_sampling_follows_probs_and_is_seeded():
     assert torch.equal(dist.mode()[0], torch.tensor([0.0, 1.0, 0.0]))
 
 
+def test_one_hot_sampling_never_draws_a_class_of_zero_probability():
+    # exp(-200) underflows to exactly 0 in float32: first, middle and last class.
+    logits = torch.tensor([[-200.0, 0.0, 0.0], [0.0, -200.0, 0.0], [0.0, 0.0, -200.0]])
+    dist = OneHotStraightThrough(logits.repeat(20000, 1, 1))
+    assert torch.all(dist.probs.diagonal(dim1=-2, dim2=-1) == 0)
+    freq = dist.sample(torch.Generator().manual_seed(5)).mean(0)
+    assert torch.all(freq.diagonal() == 0)
+    torch.testing.assert_close(freq.sum(-1), torch.ones(3))
+    torch.testing.assert_close(freq, (1 - torch.eye(3)) / 2, atol=0.015, rtol=0)
+
+
+def test_one_hot_sampling_of_many_classes_follows_probs():
+    probs = torch.softmax(torch.randn(32, generator=torch.Generator().manual_seed(4)) * 2, -1)
+    sample = OneHotStraightThrough(probs.log().expand(100000, 32)).sample(
+        torch.Generator().manual_seed(6)
+    )
+    torch.testing.assert_close(sample.mean(0), probs, atol=0.006, rtol=0)
+
+
 def test_one_hot_entropy_and_log_prob():
     probs = torch.tensor([0.2, 0.5, 0.3])
     dist = OneHotStraightThrough(probs.log())

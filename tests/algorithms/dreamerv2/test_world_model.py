@@ -34,10 +34,18 @@ def test_posterior_at_last_step_depends_on_the_first_observation(world_model):
     out = _observe(world_model, obs, prev_actions, is_first)
     (grad,) = torch.autograd.grad(out["post_logits"][:, -1].sum(), obs)
     assert grad[:, 0].abs().sum() > 0
+    # In value, the first observation reaches the last step only through the sampled latents
+    # (a changed draw at step 0 changes every h after it), so look over several seeded draws.
     changed = obs.detach().clone()
     changed[:, 0] += 3.0
-    out2 = _observe(world_model, changed, prev_actions, is_first)
-    assert not torch.allclose(out["post_logits"][:, -1], out2["post_logits"][:, -1])
+    differs = [
+        not torch.allclose(
+            _observe(world_model, obs, prev_actions, is_first, seed)["post_logits"][:, -1],
+            _observe(world_model, changed, prev_actions, is_first, seed)["post_logits"][:, -1],
+        )
+        for seed in range(11, 21)
+    ]
+    assert any(differs)
 
 
 def test_is_first_inside_the_window_cuts_the_dependence(world_model):
