@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import torch
+from torch import nn
+from torch.nn.utils.stateless import _reparametrize_module
 
 
 def autocast_input(x: torch.Tensor) -> torch.Tensor:
@@ -15,3 +19,27 @@ def autocast_input(x: torch.Tensor) -> torch.Tensor:
     if torch.is_autocast_enabled(device):
         return x.to(torch.get_autocast_dtype(device))
     return x
+
+
+@contextmanager
+def frozen_weights_cast(module: nn.Module):
+    """Within the block, ``module``'s frozen linear layers hold their weights in the autocast dtype.
+
+    Autocast keeps the casts of weights that require gradients for the whole autocast region,
+    but casts a frozen weight again at every product: in imagination (world model frozen) each
+    step would cast the RSSM's weights anew. The products read the same values either way. A
+    no-op without autocast or without frozen linear layers; the parameters are back on exit.
+    """
+    device = next(module.parameters()).device.type
+    if not torch.is_autocast_enabled(device):
+        yield
+        return
+    dtype = torch.get_autocast_dtype(device)
+    casts: dict[str, torch.Tensor] = {}
+    for name, sub in module.named_modules():
+        if isinstance(sub, nn.Linear) and not sub.weight.requires_grad:
+            casts[f"{name}.weight"] = sub.weight.to(dtype)
+            if sub.bias is not None:
+                casts[f"{name}.bias"] = sub.bias.to(dtype)
+    with _reparametrize_module(module, casts):
+        yield

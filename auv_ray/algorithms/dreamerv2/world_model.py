@@ -15,7 +15,7 @@ import torch
 from torch import nn
 from torch.profiler import record_function
 
-from auv_ray.algorithms.dreamerv2.autocast import autocast_input
+from auv_ray.algorithms.dreamerv2.autocast import autocast_input, frozen_weights_cast
 from auv_ray.algorithms.dreamerv2.model_sizes import ModelSize
 from auv_ray.algorithms.dreamerv2.networks.decoder import MultiDecoder
 from auv_ray.algorithms.dreamerv2.networks.encoder import MultiEncoder
@@ -224,12 +224,13 @@ class WorldModel(nn.Module):
         # views of it.
         state = {"h": start_state["h"], "z": start_state["z"]}
         features, actions, params = [autocast_input(self.features(state))], [], []
-        for _ in range(horizon):
-            action, policy_params = policy(features[-1].detach())
-            state = self.rssm.img_step(state, action, sample=True, generator=generator)
-            features.append(autocast_input(self.features(state)))
-            actions.append(action)
-            params.append(policy_params)
+        with frozen_weights_cast(self.rssm):
+            for _ in range(horizon):
+                action, policy_params = policy(features[-1].detach())
+                state = self.rssm.img_step(state, action, sample=True, generator=generator)
+                features.append(autocast_input(self.features(state)))
+                actions.append(action)
+                params.append(policy_params)
         features_N_H1 = torch.stack(features, dim=1)
         actions = [torch.zeros_like(actions[0])] + actions
         return {

@@ -3,11 +3,16 @@ the same losses and gradient directions as float32 to bfloat16 rounding."""
 
 from __future__ import annotations
 
+from contextlib import nullcontext
+
 import pytest
 import torch
 from ray.rllib.core import DEFAULT_MODULE_ID
 
+from auv_ray.algorithms.dreamerv2 import world_model as world_model_module
+from auv_ray.algorithms.dreamerv2.autocast import frozen_weights_cast
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
+from auv_ray.algorithms.dreamerv2.world_model import frozen
 
 from ._model_inputs import (
     BOX_ACTIONS,
@@ -111,6 +116,33 @@ def test_imagined_features_are_cast_once_and_shared_by_actor_and_critic():
     inputs["critic"].clear()
     model.compute_losses(batch, {"horizon": 3})
     assert {x.dtype for x in inputs["actor"] + inputs["critic"]} == {torch.float32}
+
+
+def test_frozen_weights_are_cast_once_for_the_block_and_restored():
+    model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
+    rssm = model.world_model.rssm
+    weight, norm_weight = rssm.img_in.weight, rssm.gru.norm.weight
+    with torch.autocast("cpu", torch.bfloat16):
+        with frozen_weights_cast(rssm):  # trainable: autocast's own cache serves them
+            assert rssm.img_in.weight is weight
+        with frozen(rssm), frozen_weights_cast(rssm):
+            assert rssm.img_in.weight.dtype == torch.bfloat16
+            assert rssm.gru.linear.bias.dtype == torch.bfloat16
+            assert torch.equal(rssm.img_in.weight, weight.to(torch.bfloat16))
+            assert rssm.gru.norm.weight is norm_weight  # not a product: stays float32
+    with frozen(rssm), frozen_weights_cast(rssm):  # no autocast: nothing to cast
+        assert rssm.img_in.weight is weight
+    assert rssm.img_in.weight is weight and isinstance(weight, torch.nn.Parameter)
+    assert weight.requires_grad and weight.dtype == torch.float32
+
+
+def test_casting_the_frozen_weights_once_changes_no_loss_or_gradient(monkeypatch):
+    want, _, grads_want = _losses_and_grads(VECTOR_SPACE, BOX_ACTIONS, "bfloat16")
+    monkeypatch.setattr(world_model_module, "frozen_weights_cast", lambda m: nullcontext())
+    got, _, grads_got = _losses_and_grads(VECTOR_SPACE, BOX_ACTIONS, "bfloat16")
+    for name in PARTS:
+        assert torch.equal(got[name], want[name])
+        assert torch.equal(grads_got[name], grads_want[name])
 
 
 def test_bfloat16_is_deterministic_for_a_seed():
