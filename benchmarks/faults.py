@@ -5,7 +5,7 @@
 1. ``kill -9`` of the trial's worker process mid-iteration (Tune restores it from its latest
    checkpoint): time from the kill to the next new iteration, iterations redone (read from the
    row where ``iterations_since_restore`` restarts at 1), duplicate ``training_iteration`` rows
-   in ``progress.csv``;
+   in ``progress.csv`` and steps that TensorBoard shows twice;
 2. ``kill -9`` of the driver, then the same command with ``--resume``;
 3. an env that raises on step (the sweeps' ``fault_injection`` option);
 4. a burst of non-finite DreamerV2 losses (NaN rewards in the sampled batches): skipped and
@@ -118,6 +118,21 @@ class Sweep:
         for pid in tagged_processes(self.tag):
             _kill(pid)
 
+    def tensorboard_duplicates(self) -> int:
+        """Steps that TensorBoard shows more than once, on the trial's most logged scalar."""
+        from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+        trial = self.trial()
+        if trial is None:
+            return 0
+        events = EventAccumulator(str(trial))
+        events.Reload()
+        tags = events.Tags()["scalars"]
+        if not tags:
+            return 0
+        steps = max(([e.step for e in events.Scalars(tag)] for tag in tags), key=len)
+        return _duplicates(steps)
+
     def trial(self) -> Path | None:
         experiment = self.storage / "ppo"
         trials = sorted(experiment.glob("*/params.json")) if experiment.is_dir() else []
@@ -209,7 +224,8 @@ def fault_kill_trial_worker(folder: Path) -> dict:
         "happens": f"Tune restores the trial from its latest checkpoint and finishes (exit {code})",
         "lost": f"{last - restored_from} finished iteration(s) redone "
         f"(checkpoint every {CHECKPOINT_EVERY}), the iteration in flight, {recover_s:.0f} s to "
-        f"the next new iteration; {_duplicates(iterations)} duplicate rows in progress.csv",
+        f"the next new iteration; {_duplicates(iterations)} duplicate rows in progress.csv, "
+        f"{sweep.tensorboard_duplicates()} duplicate steps in TensorBoard",
         "killed": len(workers),
     }
 
@@ -233,7 +249,8 @@ def fault_kill_driver(folder: Path) -> dict:
         "happens": f"`--resume` continues the trial from its latest checkpoint (exit {code})",
         "lost": f"{last - sweep.restored_from()} finished iteration(s) redone, "
         f"{recover_s:.0f} s from `--resume` to the next new iteration (Ray start included); "
-        f"{_duplicates(iterations)} duplicate rows in progress.csv",
+        f"{_duplicates(iterations)} duplicate rows in progress.csv, "
+        f"{sweep.tensorboard_duplicates()} duplicate steps in TensorBoard",
     }
 
 
@@ -262,7 +279,8 @@ def fault_env_raises(folder: Path) -> dict:
         "fault": "the env raises on step (`fault_injection`)",
         "happens": f"the trial fails and Tune restores it from its latest checkpoint (exit {code})",
         "lost": f"{redone} finished iteration(s) redone, the iteration in flight, "
-        f"{recover_s:.0f} s to the next new iteration; {_duplicates(iterations)} duplicate rows",
+        f"{recover_s:.0f} s to the next new iteration; {_duplicates(iterations)} duplicate rows, "
+        f"{sweep.tensorboard_duplicates()} duplicate TensorBoard steps",
     }
 
 

@@ -8,20 +8,24 @@ here are Tune's, except that before a reopened file receives its first result th
 of that result's iteration and every later one, so each file holds the run that went on, one row
 per ``training_iteration``. Tune's CSV logger also writes the rows after a restore under the old
 header even when their keys differ (a restored trial reports one key more), which shifts every
-column after it; ours widens the header instead. (TensorBoard event files cannot be rewritten;
-TensorBoard shows a redone step as a second point at the same x.)
+column after it; ours widens the header instead. TensorBoard event files cannot be rewritten:
+the TensorBoard logger here starts a reopened trial's new event file with a purge marker at the
+step of its first result, so TensorBoard hides the lost run's points from that step on and shows
+each step once.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import os
 from pathlib import Path
 
 from ray.air.constants import EXPR_PROGRESS_FILE, EXPR_RESULT_FILE
-from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
+from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback, TBXLoggerCallback
+from ray.tune.result import TIMESTEPS_TOTAL
 from ray.tune.utils import flatten_dict
 
 ITERATION_KEY = "training_iteration"
@@ -159,6 +163,58 @@ class ResumeSafeJsonLoggerCallback(JsonLoggerCallback):
         super().log_trial_result(iteration, trial, result)
 
 
+class ResumeSafeTBXLoggerCallback(TBXLoggerCallback):
+    """Tune's TensorBoard logger, one point per step across restores.
+
+    A trial's event writer opens with its first result. When the trial folder already holds
+    event files (a restored trial, or ``--resume`` after the driver died), the new file starts
+    with TensorBoard's purge marker (``purge_step``) at that result's step: TensorBoard then
+    drops the earlier files' points from that step on, which are the iterations being redone.
+    """
+
+    _EVENTS_GLOB = "events.out.tfevents.*"
+    _writers_opened = itertools.count(1)  # per process, across callbacks
+
+    def __init__(self):
+        super().__init__()
+        self._unopened: set = set()  # started trials whose writer waits for the first result
+
+    def log_trial_start(self, trial) -> None:
+        if trial in self._trial_writer:
+            self._trial_writer.pop(trial).close()
+        trial.init_local_path()
+        self._unopened.add(trial)
+        self._trial_result[trial] = {}
+
+    def log_trial_result(self, iteration: int, trial, result: dict) -> None:
+        if trial not in self._trial_writer and trial not in self._unopened:
+            self.log_trial_start(trial)
+        if trial in self._unopened:
+            self._unopened.discard(trial)
+            earlier = any(Path(trial.local_path).glob(self._EVENTS_GLOB))
+            step = result.get(TIMESTEPS_TOTAL) or result[ITERATION_KEY]
+            # File names carry whole seconds only: a restore within the same second would
+            # reopen (and truncate) the lost run's file without a suffix of its own, and the
+            # counter keeps this process's files in the order TensorBoard reads them (by name).
+            self._trial_writer[trial] = self._summary_writer_cls(
+                trial.local_path,
+                flush_secs=30,
+                purge_step=step if earlier else None,
+                filename_suffix=f".{os.getpid()}.{next(self._writers_opened):06d}",
+            )
+        super().log_trial_result(iteration, trial, result)
+
+    def log_trial_end(self, trial, failed: bool = False) -> None:
+        if trial in self._unopened:  # ended before its first result: no writer to close
+            self._unopened.discard(trial)
+            self._trial_result.pop(trial, None)
+        super().log_trial_end(trial, failed)
+
+
 def result_loggers() -> list:
-    """The CSV and JSON loggers every sweep uses instead of Tune's defaults."""
-    return [ResumeSafeCSVLoggerCallback(), ResumeSafeJsonLoggerCallback()]
+    """The CSV, JSON and TensorBoard loggers every sweep uses instead of Tune's defaults."""
+    return [
+        ResumeSafeCSVLoggerCallback(),
+        ResumeSafeJsonLoggerCallback(),
+        ResumeSafeTBXLoggerCallback(),
+    ]

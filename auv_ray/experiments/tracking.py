@@ -1,7 +1,7 @@
 """Experiment tracking: TensorBoard, CSV and JSON always (``progress.csv``, ``result.json`` and
 ``events.out.tfevents.*`` in every trial folder, next to ``params.json``, the trial's resolved
-config; the CSV and JSON files keep one row per iteration across restores,
-``auv_ray.experiments.result_logs``); Weights & Biases on request.
+config; the CSV and JSON files keep one row per iteration across restores, and TensorBoard shows
+one point per step, ``auv_ray.experiments.result_logs``); Weights & Biases on request.
 
 W&B modes: ``disabled`` (default), ``online`` (needs ``WANDB_API_KEY`` or ``wandb login``), and
 ``offline``, which needs neither network nor key. Tune's W&B logging actor runs in the trial
@@ -29,8 +29,8 @@ def prepare_wandb_environment(mode: str) -> None:
 
 
 def tune_callbacks(mode: str, *, project: str, group: str) -> list[Any]:
-    """Tune logger callbacks: the restore-safe CSV and JSON loggers (Tune then adds only its
-    TensorBoard logger), and a W&B logger unless ``mode`` is disabled."""
+    """Tune logger callbacks: the restore-safe CSV, JSON and TensorBoard loggers (Tune adds none
+    of its own then), and a W&B logger unless ``mode`` is disabled."""
     if mode not in WANDB_MODES:
         raise ValueError(f"--wandb must be one of {', '.join(WANDB_MODES)}, got '{mode}'")
     from auv_ray.experiments.result_logs import result_loggers

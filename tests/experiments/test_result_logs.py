@@ -11,15 +11,18 @@ import pytest
 from auv_ray.experiments.result_logs import (
     ResumeSafeCSVLoggerCallback,
     ResumeSafeJsonLoggerCallback,
+    ResumeSafeTBXLoggerCallback,
     drop_csv_rows_from,
     drop_json_lines_from,
 )
 
 
 class FakeTrial:
-    """What Tune's file loggers read from a trial: its folder, config, no checkpoint to sync."""
+    """What Tune's file loggers read from a trial: its folder, config, no checkpoint to sync,
+    no searched parameters (the TensorBoard logger writes those as hparams at the end)."""
 
     checkpoint = None
+    evaluated_params: dict = {}
 
     def __init__(self, folder: Path):
         self.local_path = str(folder)
@@ -117,3 +120,42 @@ def test_a_restored_trial_with_one_key_more_widens_the_header(tmp_path):
         rows = list(csv.DictReader(f))
     assert [r["success_rate"] for r in rows] == ["0.5", "0.75", "1.0"]
     assert [r["restored_key"] for r in rows] == ["", "7", ""]
+
+
+def _tensorboard_points(folder: Path, tag: str) -> list[tuple[int, float]]:
+    """(step, value) of ``tag`` as TensorBoard shows them: every event file of the folder, in
+    order, with its purge markers applied."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(folder))
+    events.Reload()
+    return [(e.step, round(e.value, 6)) for e in events.Scalars(tag)]
+
+
+LOSS_TAG = "ray/tune/nested/loss"
+
+
+def test_tensorboard_shows_each_step_once_after_a_restore(tmp_path):
+    trial = FakeTrial(tmp_path / "trial")
+    _log_with_a_restore(ResumeSafeTBXLoggerCallback(), trial)
+    assert len(list((tmp_path / "trial").glob("events.out.tfevents.*"))) == 2
+    assert _tensorboard_points(tmp_path / "trial", LOSS_TAG) == [
+        (step, step / 10) for step in (1, 2, 3, 4, 5)
+    ]
+
+
+def test_tensorboard_after_a_new_driver_and_for_a_trial_without_results(tmp_path):
+    trial = FakeTrial(tmp_path / "trial")
+    killed = ResumeSafeTBXLoggerCallback()
+    for i in (1, 2, 3):
+        killed.on_trial_result(0, [], trial, _result(i, "killed"))
+    killed._trial_writer[trial].flush()  # the killed driver's points reached the disk
+    resumed = ResumeSafeTBXLoggerCallback()
+    resumed.on_trial_result(0, [], trial, _result(2, "resumed") | {"nested": {"loss": 2.0}})
+    resumed.on_trial_complete(0, [], trial)
+    assert _tensorboard_points(tmp_path / "trial", LOSS_TAG) == [(1, 0.1), (2, 2.0)]
+    empty = FakeTrial(tmp_path / "empty")
+    callback = ResumeSafeTBXLoggerCallback()
+    callback.on_trial_start(0, [], empty)
+    callback.on_trial_complete(0, [], empty)  # ended before a result: no writer, no file
+    assert not list((tmp_path / "empty").glob("events.out.tfevents.*"))

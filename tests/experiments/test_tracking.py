@@ -9,6 +9,7 @@ import pytest
 from auv_ray.experiments.result_logs import (
     ResumeSafeCSVLoggerCallback,
     ResumeSafeJsonLoggerCallback,
+    ResumeSafeTBXLoggerCallback,
 )
 from auv_ray.experiments.tracking import (
     WANDB_UPLOAD_TIMEOUT_S,
@@ -22,7 +23,17 @@ def test_disabled_adds_only_the_result_loggers():
     assert [type(c) for c in callbacks] == [
         ResumeSafeCSVLoggerCallback,
         ResumeSafeJsonLoggerCallback,
+        ResumeSafeTBXLoggerCallback,
     ]
+
+
+def test_tune_adds_no_file_logger_of_its_own_beside_ours():
+    from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback, TBXLoggerCallback
+    from ray.tune.utils.callback import _create_default_callbacks
+
+    callbacks = _create_default_callbacks(tune_callbacks("disabled", project="p", group="g"))
+    for kind in (CSVLoggerCallback, JsonLoggerCallback, TBXLoggerCallback):
+        assert sum(isinstance(c, kind) for c in callbacks) == 1, kind.__name__
 
 
 def test_offline_logger_needs_no_key_and_has_a_short_upload_timeout(tmp_path, monkeypatch):
