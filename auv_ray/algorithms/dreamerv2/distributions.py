@@ -39,7 +39,8 @@ class OneHotStraightThrough:
 
         Drawn by inverse CDF: one uniform per categorical, scaled to the total mass of the
         cumulative sum, so float rounding in the sum never selects a class of zero probability.
-        One uniform per categorical instead of one per class (Gumbel-max) costs about a third.
+        One uniform per categorical instead of one per class (Gumbel-max): about a third of the
+        time for 16 classes.
         """
         cdf = self.probs.detach().cumsum(-1)
         uniform = torch.rand(
