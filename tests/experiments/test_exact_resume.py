@@ -1,7 +1,8 @@
 """Exact resume: train → save → restore → train equals an uninterrupted run, step by step.
 
 Slow tier (starts Ray). PPO and nano DreamerV2 on PathFollowing-v0 (dense observation), sampled in
-the trial's process (``num_env_runners=0``), and PPO with two remote env runners. The checkpoint
+the trial's process (``num_env_runners=0``), PPO with two remote env runners and DreamerV2 with
+one (the sweeps' algorithm classes, which checkpoint remote runners' envs). The checkpoint
 is taken mid-episode. Every sampled chunk is reduced to digests of its observations, actions and
 rewards (and of each env's RNG), and the two continuations must agree on these and on every loss
 of every iteration; without the exact state the env trajectories differ.
@@ -31,6 +32,7 @@ from auv_ray.experiments.exact_resume import (
     ExactResumePPOLearner,
 )
 from auv_ray.experiments.trial_algorithms import PPO
+from auv_ray.experiments.trial_algorithms import DreamerV2 as TrialDreamerV2
 
 pytestmark = pytest.mark.slow
 
@@ -214,3 +216,22 @@ def test_ppo_with_remote_env_runners_resumes_exactly(tmp_path):
 def test_dreamerv2_resumes_exactly(tmp_path):
     _, straight, resumed = _continuations(dreamer_config(), tmp_path)
     _assert_identical(straight, resumed)
+
+
+def test_dreamerv2_with_a_remote_env_runner_resumes_exactly(tmp_path):
+    """One remote env runner: its env, generators and acting state come back from the checkpoint."""
+    config = dreamer_config().env_runners(num_env_runners=1)
+    config.algo_class = TrialDreamerV2
+    path, straight, resumed = _continuations(config, tmp_path)
+    _assert_identical(straight, resumed)
+    control = Algorithm.from_checkpoint(path)
+    try:
+        state = control.get_state()
+        assert sorted(state.pop(REMOTE_RUNNERS_KEY)["runners"]) == [1]
+        control.stop()
+        control = config.build_algo()
+        control.set_state(state)
+        diverged = _comparable(control.train())
+    finally:
+        control.stop()
+    assert diverged["env_runners/digest_obs"] != straight[0]["env_runners/digest_obs"]
