@@ -113,6 +113,12 @@ class ResumeSafeCSVLoggerCallback(CSVLoggerCallback):
     than it did before) widens the header instead of shifting the row's columns, and a key a
     result lacks is left blank."""
 
+    def log_trial_start(self, trial) -> None:
+        # The (re)started trial's first result reopens the file and trims the rows it redoes,
+        # also when a late result of the run that was lost reopened the file after that run
+        # ended (the driver reports a killed worker's last result after the failure).
+        self.log_trial_end(trial)
+
     def log_trial_result(self, iteration: int, trial, result: dict) -> None:
         path = Path(trial.local_path, EXPR_PROGRESS_FILE)
         if trial not in self._trial_files:

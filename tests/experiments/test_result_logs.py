@@ -49,6 +49,38 @@ def _log_with_a_restore(callback, trial) -> None:
     callback.on_trial_complete(0, [], trial)
 
 
+def _log_with_a_late_result(callback, trial) -> None:
+    """As above, but the lost run's result for iteration 5 reaches the driver after the error."""
+    callback.on_trial_start(0, [], trial)
+    for i in (1, 2, 3, 4):
+        callback.on_trial_result(0, [], trial, _result(i, "lost"))
+    callback.on_trial_error(0, [], trial)
+    callback.on_trial_result(0, [], trial, _result(5, "lost"))
+    callback.on_trial_start(0, [], trial)
+    for i in (3, 4, 5, 6):
+        callback.on_trial_result(0, [], trial, _result(i, "went on"))
+    callback.on_trial_complete(0, [], trial)
+
+
+def test_a_late_result_of_the_lost_run_leaves_no_duplicate(tmp_path):
+    trials = {name: FakeTrial(tmp_path / name) for name in ("csv", "json", "tbx")}
+    _log_with_a_late_result(ResumeSafeCSVLoggerCallback(), trials["csv"])
+    _log_with_a_late_result(ResumeSafeJsonLoggerCallback(), trials["json"])
+    _log_with_a_late_result(ResumeSafeTBXLoggerCallback(), trials["tbx"])
+    with (tmp_path / "csv" / "progress.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["training_iteration"]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert [r["run"] for r in rows] == ["lost"] * 2 + ["went on"] * 4
+    results = [json.loads(x) for x in (tmp_path / "json" / "result.json").read_text().splitlines()]
+    assert [(r["training_iteration"], r["run"]) for r in results] == [
+        (1, "lost"),
+        (2, "lost"),
+        *[(i, "went on") for i in (3, 4, 5, 6)],
+    ]
+    steps = [step for step, _ in _tensorboard_points(tmp_path / "tbx", LOSS_TAG)]
+    assert steps == [1, 2, 3, 4, 5, 6]
+
+
 def test_progress_csv_keeps_the_run_that_went_on(tmp_path):
     trial = FakeTrial(tmp_path / "trial")
     _log_with_a_restore(ResumeSafeCSVLoggerCallback(), trial)
