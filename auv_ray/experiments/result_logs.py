@@ -17,18 +17,21 @@ each step once.
 from __future__ import annotations
 
 import csv
+import fnmatch
 import io
 import itertools
 import json
 import os
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
+import pyarrow.fs
 from ray.air.constants import EXPR_PROGRESS_FILE, EXPR_RESULT_FILE
 from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback, TBXLoggerCallback
 from ray.tune.result import TIMESTEPS_TOTAL
 from ray.tune.utils import flatten_dict
 
 ITERATION_KEY = "training_iteration"
+EVENTS_GLOB = "events.out.tfevents.*"
 
 
 def _iteration(value) -> int | None:
@@ -169,16 +172,33 @@ class ResumeSafeJsonLoggerCallback(JsonLoggerCallback):
         super().log_trial_result(iteration, trial, result)
 
 
+def _has_event_files(trial) -> bool:
+    """Whether the trial already wrote TensorBoard files: in its local folder (a restore within
+    this driver) or in its storage folder (``--resume``: a new driver logs into a new, empty
+    staging folder that Tune syncs to the same storage folder as the old one)."""
+    if any(Path(trial.local_path).glob(EVENTS_GLOB)):
+        return True
+    storage = getattr(trial, "storage", None)
+    if storage is None:
+        return False
+    try:
+        infos = storage.storage_filesystem.get_file_info(
+            pyarrow.fs.FileSelector(storage.trial_fs_path, allow_not_found=True)
+        )
+    except OSError:
+        return False
+    return any(fnmatch.fnmatch(PurePosixPath(info.path).name, EVENTS_GLOB) for info in infos)
+
+
 class ResumeSafeTBXLoggerCallback(TBXLoggerCallback):
     """Tune's TensorBoard logger, one point per step across restores.
 
-    A trial's event writer opens with its first result. When the trial folder already holds
-    event files (a restored trial, or ``--resume`` after the driver died), the new file starts
+    A trial's event writer opens with its first result. When the trial already wrote event
+    files (a restored trial, or ``--resume`` after the driver died), the new file starts
     with TensorBoard's purge marker (``purge_step``) at that result's step: TensorBoard then
     drops the earlier files' points from that step on, which are the iterations being redone.
     """
 
-    _EVENTS_GLOB = "events.out.tfevents.*"
     _writers_opened = itertools.count(1)  # per process, across callbacks
 
     def __init__(self):
@@ -197,7 +217,7 @@ class ResumeSafeTBXLoggerCallback(TBXLoggerCallback):
             self.log_trial_start(trial)
         if trial in self._unopened:
             self._unopened.discard(trial)
-            earlier = any(Path(trial.local_path).glob(self._EVENTS_GLOB))
+            earlier = _has_event_files(trial)
             step = result.get(TIMESTEPS_TOTAL) or result[ITERATION_KEY]
             # File names carry whole seconds only: a restore within the same second would
             # reopen (and truncate) the lost run's file without a suffix of its own, and the

@@ -191,3 +191,32 @@ def test_tensorboard_after_a_new_driver_and_for_a_trial_without_results(tmp_path
     callback.on_trial_start(0, [], empty)
     callback.on_trial_complete(0, [], empty)  # ended before a result: no writer, no file
     assert not list((tmp_path / "empty").glob("events.out.tfevents.*"))
+
+
+class FakeStorage:
+    """Where Tune syncs a trial's folder to (``trial.storage``): a local pyarrow filesystem."""
+
+    def __init__(self, folder: Path):
+        import pyarrow.fs
+
+        self.storage_filesystem = pyarrow.fs.LocalFileSystem()
+        self.trial_fs_path = str(folder)
+
+
+def test_tensorboard_after_resume_into_a_new_staging_folder(tmp_path):
+    """``--resume`` in a new driver: Tune stages the trial in a new, empty local folder and syncs
+    it to the storage folder, where the killed driver's event file already is."""
+    storage = tmp_path / "storage" / "trial"
+    killed_trial = FakeTrial(storage)
+    killed = ResumeSafeTBXLoggerCallback()
+    for i in (1, 2, 3):
+        killed.on_trial_result(0, [], killed_trial, _result(i, "killed"))
+    killed._trial_writer[killed_trial].flush()
+    staged = FakeTrial(tmp_path / "staging" / "trial")
+    staged.storage = FakeStorage(storage)
+    resumed = ResumeSafeTBXLoggerCallback()
+    resumed.on_trial_result(0, [], staged, _result(2, "resumed") | {"nested": {"loss": 2.0}})
+    resumed.on_trial_complete(0, [], staged)
+    for path in (tmp_path / "staging" / "trial").glob("events.out.tfevents.*"):
+        path.rename(storage / path.name)  # the sync
+    assert _tensorboard_points(storage, LOSS_TAG) == [(1, 0.1), (2, 2.0)]
