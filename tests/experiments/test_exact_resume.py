@@ -177,21 +177,37 @@ def _assert_identical(straight, resumed):
         assert not differ, f"iteration {ITERATIONS_BEFORE + i + 1} differs: {differ}"
 
 
+def _one_iteration_without(path, config, strip) -> dict[str, float]:
+    """The control: one iteration of ``config``'s algorithm given the checkpoint's state at
+    ``path`` after ``strip(state)`` removed the saved envs and generators from it."""
+    loaded = Algorithm.from_checkpoint(path)
+    try:
+        state = loaded.get_state()
+    finally:
+        loaded.stop()
+    strip(state)
+    fresh = config.build_algo()
+    try:
+        fresh.set_state(state)
+        return _comparable(fresh.train())
+    finally:
+        fresh.stop()
+
+
+def _strip_remote_runners(expected: list[int]):
+    def strip(state: dict) -> None:
+        assert sorted(state.pop(REMOTE_RUNNERS_KEY)["runners"]) == expected
+
+    return strip
+
+
 def test_ppo_resumes_exactly_and_would_not_without_the_exact_state(tmp_path):
     path, straight, resumed = _continuations(ppo_config(), tmp_path)
     _assert_identical(straight, resumed)
     # The control: the same checkpoint without the envs and generators resumes differently.
-    control = Algorithm.from_checkpoint(path)
-    try:
-        state = control.get_state()
-        state["env_runner"].pop(EXACT_STATE_KEY)
-        fresh = ppo_config().build_algo()
-        fresh.set_state(state)
-        control.stop()
-        control = fresh
-        diverged = _comparable(control.train())
-    finally:
-        control.stop()
+    diverged = _one_iteration_without(
+        path, ppo_config(), lambda state: state["env_runner"].pop(EXACT_STATE_KEY)
+    )
     assert diverged["env_runners/digest_obs"] != straight[0]["env_runners/digest_obs"]
 
 
@@ -200,16 +216,7 @@ def test_ppo_with_remote_env_runners_resumes_exactly(tmp_path):
     config = ppo_config().env_runners(num_env_runners=2)
     path, straight, resumed = _continuations(config, tmp_path)
     _assert_identical(straight, resumed)
-    control = Algorithm.from_checkpoint(path)
-    try:
-        state = control.get_state()
-        assert sorted(state.pop(REMOTE_RUNNERS_KEY)["runners"]) == [1, 2]
-        control.stop()
-        control = config.build_algo()
-        control.set_state(state)
-        diverged = _comparable(control.train())
-    finally:
-        control.stop()
+    diverged = _one_iteration_without(path, config, _strip_remote_runners([1, 2]))
     assert diverged["env_runners/digest_obs"] != straight[0]["env_runners/digest_obs"]
 
 
@@ -224,14 +231,5 @@ def test_dreamerv2_with_a_remote_env_runner_resumes_exactly(tmp_path):
     config.algo_class = TrialDreamerV2
     path, straight, resumed = _continuations(config, tmp_path)
     _assert_identical(straight, resumed)
-    control = Algorithm.from_checkpoint(path)
-    try:
-        state = control.get_state()
-        assert sorted(state.pop(REMOTE_RUNNERS_KEY)["runners"]) == [1]
-        control.stop()
-        control = config.build_algo()
-        control.set_state(state)
-        diverged = _comparable(control.train())
-    finally:
-        control.stop()
+    diverged = _one_iteration_without(path, config, _strip_remote_runners([1]))
     assert diverged["env_runners/digest_obs"] != straight[0]["env_runners/digest_obs"]

@@ -176,15 +176,21 @@ def test_tensorboard_shows_each_step_once_after_a_restore(tmp_path):
     ]
 
 
-def test_tensorboard_after_a_new_driver_and_for_a_trial_without_results(tmp_path):
-    trial = FakeTrial(tmp_path / "trial")
+def _kill_then_resume_at_2(killed_trial, resumed_trial) -> None:
+    """A driver logs iterations 1-3 of ``killed_trial`` and dies (its points reached the disk);
+    a new driver's callbacks log ``resumed_trial`` from iteration 2, with loss 2.0."""
     killed = ResumeSafeTBXLoggerCallback()
     for i in (1, 2, 3):
-        killed.on_trial_result(0, [], trial, _result(i, "killed"))
-    killed._trial_writer[trial].flush()  # the killed driver's points reached the disk
+        killed.on_trial_result(0, [], killed_trial, _result(i, "killed"))
+    killed._trial_writer[killed_trial].flush()
     resumed = ResumeSafeTBXLoggerCallback()
-    resumed.on_trial_result(0, [], trial, _result(2, "resumed") | {"nested": {"loss": 2.0}})
-    resumed.on_trial_complete(0, [], trial)
+    resumed.on_trial_result(0, [], resumed_trial, _result(2, "resumed") | {"nested": {"loss": 2.0}})
+    resumed.on_trial_complete(0, [], resumed_trial)
+
+
+def test_tensorboard_after_a_new_driver_and_for_a_trial_without_results(tmp_path):
+    trial = FakeTrial(tmp_path / "trial")
+    _kill_then_resume_at_2(trial, trial)
     assert _tensorboard_points(tmp_path / "trial", LOSS_TAG) == [(1, 0.1), (2, 2.0)]
     empty = FakeTrial(tmp_path / "empty")
     callback = ResumeSafeTBXLoggerCallback()
@@ -207,16 +213,9 @@ def test_tensorboard_after_resume_into_a_new_staging_folder(tmp_path):
     """``--resume`` in a new driver: Tune stages the trial in a new, empty local folder and syncs
     it to the storage folder, where the killed driver's event file already is."""
     storage = tmp_path / "storage" / "trial"
-    killed_trial = FakeTrial(storage)
-    killed = ResumeSafeTBXLoggerCallback()
-    for i in (1, 2, 3):
-        killed.on_trial_result(0, [], killed_trial, _result(i, "killed"))
-    killed._trial_writer[killed_trial].flush()
     staged = FakeTrial(tmp_path / "staging" / "trial")
     staged.storage = FakeStorage(storage)
-    resumed = ResumeSafeTBXLoggerCallback()
-    resumed.on_trial_result(0, [], staged, _result(2, "resumed") | {"nested": {"loss": 2.0}})
-    resumed.on_trial_complete(0, [], staged)
+    _kill_then_resume_at_2(FakeTrial(storage), staged)
     for path in (tmp_path / "staging" / "trial").glob("events.out.tfevents.*"):
         path.rename(storage / path.name)  # the sync
     assert _tensorboard_points(storage, LOSS_TAG) == [(1, 0.1), (2, 2.0)]
