@@ -9,6 +9,13 @@ from torch import nn
 from torch.nn.utils.stateless import _reparametrize_module
 
 
+def autocast_dtype(device: torch.device) -> torch.dtype | None:
+    """The autocast dtype on ``device``'s type when autocast is on there, else ``None``."""
+    if torch.is_autocast_enabled(device.type):
+        return torch.get_autocast_dtype(device.type)
+    return None
+
+
 def autocast_input(x: torch.Tensor) -> torch.Tensor:
     """``x`` in the autocast dtype when autocast is on (else ``x`` itself).
 

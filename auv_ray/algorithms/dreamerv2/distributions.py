@@ -13,6 +13,7 @@ Every random draw takes an explicit ``torch.Generator`` so that the same seed gi
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
@@ -31,11 +32,27 @@ class OneHotStraightThrough:
 
     def __init__(self, logits: torch.Tensor):
         self.logits = logits
-        self.log_probs = F.log_softmax(logits, dim=-1)
-        self.probs = self.log_probs.exp()
+        if logits.shape[-1] >= 16:
+            # Sampling needs only the probabilities. On CPU, softmax's forward and backward take
+            # 0.51 ms against 0.75 ms for exp(log_softmax) at [800, 16, 16]; for fewer classes
+            # (nano's 4) exp(log_softmax) is the faster one. Equal to float rounding.
+            self.probs = F.softmax(logits, dim=-1)
+        else:
+            self.log_probs = F.log_softmax(logits, dim=-1)
+            self.probs = self.log_probs.exp()
 
-    def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
+    @functools.cached_property
+    def log_probs(self) -> torch.Tensor:
+        """Log-probabilities ``[..., classes]`` (on first use, where sampling needed none)."""
+        return F.log_softmax(self.logits, dim=-1)
+
+    def sample(
+        self, generator: torch.Generator | None = None, dtype: torch.dtype | None = None
+    ) -> torch.Tensor:
         """One-hot sample whose gradient is the gradient of ``probs`` (straight-through).
+
+        ``dtype`` is the sample's dtype (default: that of ``probs``); a one-hot vector is exact
+        in any float dtype, so a bfloat16 sample is the same value without a cast.
 
         Drawn by inverse CDF: one uniform per categorical, scaled to the total mass of the
         cumulative sum, so float rounding in the sum never selects a class of zero probability.
@@ -46,17 +63,14 @@ class OneHotStraightThrough:
         uniform = torch.rand(
             cdf.shape[:-1] + (1,), generator=generator, device=cdf.device, dtype=cdf.dtype
         ).mul_(cdf[..., -1:])
-        # The number of classes whose cumulative mass is at most u is the sampled index; the
-        # clamp only guards u rounding up onto the total.
-        index = (cdf <= uniform).sum(-1).clamp_(max=cdf.shape[-1] - 1)
-        return self._straight_through(index)
+        return self._straight_through(_count_at_most(cdf, uniform), dtype)
 
-    def mode(self) -> torch.Tensor:
+    def mode(self, dtype: torch.dtype | None = None) -> torch.Tensor:
         """One-hot of the most likely class, with a straight-through gradient (official code)."""
-        return self._straight_through(torch.argmax(self.logits.detach(), dim=-1))
+        return self._straight_through(torch.argmax(self.logits.detach(), dim=-1), dtype)
 
-    def _straight_through(self, index: torch.Tensor) -> torch.Tensor:
-        return _OneHotStraightThroughFn.apply(self.probs, index)
+    def _straight_through(self, index: torch.Tensor, dtype: torch.dtype | None) -> torch.Tensor:
+        return _OneHotStraightThroughFn.apply(self.probs, index, dtype or self.probs.dtype)
 
     def log_prob(self, one_hot: torch.Tensor) -> torch.Tensor:
         """Log-probability of one-hot values ``[..., classes]``; returns ``[...]``."""
@@ -67,17 +81,44 @@ class OneHotStraightThrough:
         return -(self.probs * self.log_probs).sum(-1)
 
 
+#: Samples of at least this many elements (``[..., classes]``) take the count and the one-hot
+#: construction that are faster on large tensors; below it, the plain versions' fewer operations
+#: cost less. Both give the same values.
+_LARGE_SAMPLE = 32_768
+
+
+def _count_at_most(cdf: torch.Tensor, uniform: torch.Tensor) -> torch.Tensor:
+    """Index ``[...]`` (int64) sampled by inverse CDF: the number of classes whose cumulative
+    mass is at most ``uniform``, clamped to the last class (u rounding up onto the total)."""
+    classes = cdf.shape[-1]
+    flags = cdf <= uniform
+    if flags.numel() >= _LARGE_SAMPLE and classes <= 255:
+        # Counted in bytes: a bool sum would first widen every flag to int64.
+        index = flags.view(torch.uint8).sum(-1, dtype=torch.uint8).clamp_(max=classes - 1)
+        return index.long()
+    return flags.sum(-1).clamp_(max=classes - 1)
+
+
 class _OneHotStraightThroughFn(torch.autograd.Function):
     """``one_hot(index) + probs − sg(probs)`` in one op: the forward value is exactly the one-hot
-    vector and the gradient passes to ``probs`` unchanged."""
+    vector (in ``dtype``) and the gradient passes to ``probs`` unchanged (in its dtype)."""
 
     @staticmethod
-    def forward(ctx, probs: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
-        return torch.zeros_like(probs).scatter_(-1, index.unsqueeze(-1), 1.0)
+    def forward(ctx, probs: torch.Tensor, index: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+        ctx.probs_dtype = probs.dtype
+        if probs.numel() < _LARGE_SAMPLE:
+            one_hot = torch.zeros(probs.shape, dtype=dtype, device=probs.device)
+            return one_hot.scatter_(-1, index.unsqueeze(-1), 1.0)
+        # A 1 at each row's flat offset plus its index: one fill of a flat buffer, about a third
+        # of the time of a scatter along the last axis (a sixth in bfloat16).
+        size, classes = probs.numel(), probs.shape[-1]
+        flat_index = index.flatten() + torch.arange(0, size, classes, device=probs.device)
+        one_hot = torch.zeros(size, dtype=dtype, device=probs.device)
+        return one_hot.index_fill_(0, flat_index, 1.0).view(probs.shape)
 
     @staticmethod
     def backward(ctx, grad: torch.Tensor):
-        return grad, None
+        return grad.to(ctx.probs_dtype), None, None
 
 
 def categorical_kl(lhs_logits: torch.Tensor, rhs_logits: torch.Tensor) -> torch.Tensor:

@@ -219,16 +219,16 @@ class WorldModel(nn.Module):
             return self._imagine(start_state, policy, horizon, generator)
 
     def _imagine(self, start_state, policy: Policy, horizon: int, generator) -> dict:
-        # Each step's features are built once, in the dtype the products read them in: the policy
-        # reads them (detached) and the stack of them is the trajectory's features; h and z are
-        # views of it.
+        # Each step's features are built once, in the dtype the products read them in (img_step
+        # returns h and z so): the policy reads them (detached) and the stack of them is the
+        # trajectory's features; h and z are views of it.
         state = {"h": start_state["h"], "z": start_state["z"]}
         features, actions, params = [autocast_input(self.features(state))], [], []
         with frozen_weights_cast(self.rssm):
             for _ in range(horizon):
                 action, policy_params = policy(features[-1].detach())
                 state = self.rssm.img_step(state, action, sample=True, generator=generator)
-                features.append(autocast_input(self.features(state)))
+                features.append(self.rssm.features(state["h_input"], state["z"]))
                 actions.append(action)
                 params.append(policy_params)
         features_N_H1 = torch.stack(features, dim=1)

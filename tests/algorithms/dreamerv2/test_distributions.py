@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
+import torch.nn.functional as F
 
+from auv_ray.algorithms.dreamerv2 import distributions
 from auv_ray.algorithms.dreamerv2.distributions import (
     OneHotStraightThrough,
     TruncatedNormalActor,
@@ -51,6 +54,52 @@ def test_one_hot_sampling_of_many_classes_follows_probs():
         torch.Generator().manual_seed(6)
     )
     torch.testing.assert_close(sample.mean(0), probs, atol=0.006, rtol=0)
+
+
+@pytest.mark.parametrize("shape", [(3, 4, 5), (800, 16, 16), (300, 2, 300)])
+def test_large_and_small_samples_take_the_same_index_and_one_hot(shape, monkeypatch):
+    # Large samples count in bytes and fill a flat buffer; small ones sum bools and scatter.
+    # (300 classes do not fit a byte: that count stays int64.)
+    gen = torch.Generator().manual_seed(8)
+    probs = torch.softmax(torch.randn(shape, generator=gen), -1)
+    cdf = probs.cumsum(-1)
+    uniform = torch.rand(shape[:-1] + (1,), generator=gen) * cdf[..., -1:]
+    want_index = (cdf <= uniform).sum(-1).clamp(max=shape[-1] - 1)
+    want = F.one_hot(want_index, shape[-1]).float()
+    for threshold in (1, 10**9):
+        monkeypatch.setattr(distributions, "_LARGE_SAMPLE", threshold)
+        index = distributions._count_at_most(cdf, uniform)
+        assert index.dtype == torch.int64 and torch.equal(index, want_index)
+        for dtype in (torch.float32, torch.bfloat16):
+            one_hot = distributions._OneHotStraightThroughFn.apply(probs, index, dtype)
+            assert one_hot.dtype == dtype and torch.equal(one_hot.float(), want)
+
+
+def test_a_bfloat16_sample_is_the_float32_sample_with_a_float32_gradient():
+    logits = torch.randn(6, 4, 16, generator=torch.Generator().manual_seed(0), requires_grad=True)
+    dist = OneHotStraightThrough(logits)
+    want = dist.sample(torch.Generator().manual_seed(1))
+    got = dist.sample(torch.Generator().manual_seed(1), torch.bfloat16)
+    assert got.dtype == torch.bfloat16 and torch.equal(got.float(), want.detach())
+    weights = torch.randn(6, 4, 16, generator=torch.Generator().manual_seed(2))
+    (grad,) = torch.autograd.grad(
+        (got * weights.bfloat16()).float().sum(), logits, retain_graph=True
+    )
+    assert grad.dtype == torch.float32
+    (grad_probs,) = torch.autograd.grad((dist.probs * weights.bfloat16().float()).sum(), logits)
+    torch.testing.assert_close(grad, grad_probs)
+
+
+@pytest.mark.parametrize("classes", [4, 16, 32])
+def test_probabilities_and_log_probabilities_agree_for_few_and_many_classes(classes):
+    # Fewer than 16 classes take exp(log_softmax), more take softmax (the faster one on CPU).
+    logits = torch.randn(5, classes, generator=torch.Generator().manual_seed(3))
+    dist = OneHotStraightThrough(logits)
+    torch.testing.assert_close(dist.probs, torch.softmax(logits, -1))
+    torch.testing.assert_close(dist.log_probs, torch.log_softmax(logits, -1))
+    torch.testing.assert_close(
+        dist.entropy(), torch.distributions.Categorical(logits=logits).entropy()
+    )
 
 
 def test_one_hot_entropy_and_log_prob():

@@ -118,6 +118,30 @@ def test_imagined_features_are_cast_once_and_shared_by_actor_and_critic():
     assert {x.dtype for x in inputs["actor"] + inputs["critic"]} == {torch.float32}
 
 
+def test_img_step_casts_h_once_and_samples_z_in_bfloat16_under_autocast():
+    model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
+    rssm = model.world_model.rssm
+    gen = torch.Generator().manual_seed(0)
+    state = {"h": torch.randn(5, rssm.deter, generator=gen), "z": torch.zeros(5, rssm.stoch_dim)}
+    action = torch.rand(5, 2, generator=gen) * 2 - 1
+    with torch.autocast("cpu", torch.bfloat16):
+        out = rssm.img_step(state, action, generator=torch.Generator().manual_seed(1))
+        assert out["h"].dtype == torch.float32
+        assert out["h_input"].dtype == torch.bfloat16
+        assert torch.equal(out["h_input"], out["h"].to(torch.bfloat16))
+        assert out["z"].dtype == torch.bfloat16
+        z = out["z"].unflatten(-1, (rssm.stoch, rssm.classes)).float()
+        assert torch.equal(z.sum(-1), torch.ones(5, rssm.stoch))
+        # The next step reads the shared cast: the same values as casting h there again.
+        shared = rssm.img_step(out, action, generator=torch.Generator().manual_seed(2))
+        again = {"h": out["h"], "z": out["z"]}
+        recast = rssm.img_step(again, action, generator=torch.Generator().manual_seed(2))
+    for key in ("h", "h_input", "z", "logits"):
+        assert torch.equal(shared[key], recast[key]), key
+    plain = rssm.img_step(state, action, generator=torch.Generator().manual_seed(1))
+    assert plain["h_input"] is plain["h"] and plain["z"].dtype == torch.float32
+
+
 def test_frozen_weights_are_cast_once_for_the_block_and_restored():
     model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
     rssm = model.world_model.rssm

@@ -17,6 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from auv_ray.algorithms.dreamerv2.autocast import autocast_dtype, autocast_input
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 
 
@@ -24,7 +25,9 @@ class LayerNormGRUCell(nn.Module):
     """DreamerV2's GRU cell: ``parts = LayerNorm(W·[x, h] + b)``; reset, cand, update = split(parts).
 
     ``cand = tanh(σ(reset)·cand)``, ``update = σ(update − 1)``, ``h' = update·cand + (1 − update)·h``
-    (computed as one ``lerp(h, cand, update)``). LayerNorm epsilon 1e-3 as Keras.
+    (computed as one ``lerp(h, cand, update)``). LayerNorm epsilon 1e-3 as Keras. The update
+    bias −1 is added to the norm's shift β for the update part (``LayerNorm`` ends with ``+ β``, so
+    this is the same sum in another order, and β's gradient is the same).
     """
 
     def __init__(self, input_dim: int, deter: int, update_bias: float = -1.0):
@@ -33,15 +36,30 @@ class LayerNormGRUCell(nn.Module):
         self.linear = nn.Linear(input_dim + deter, 3 * deter)
         self.norm = nn.LayerNorm(3 * deter, eps=1e-3)
         self.update_bias = update_bias
+        # Not a parameter and not saved: the shift follows from ``update_bias``.
+        shift = torch.zeros(3 * deter)
+        shift[2 * deter :] = update_bias
+        self.register_buffer("norm_shift", shift, persistent=False)
 
-    def forward(self, x: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, x: torch.Tensor, h: torch.Tensor, h_input: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """``h'`` from input ``x`` and state ``h``; ``h_input``, if given, is h already in x's
+        dtype (a cast shared with h's other readers)."""
         # Under bfloat16 autocast the product runs in bfloat16 and the norm and the gates in
         # float32, so h stays float32 (in float32 both casts are no-ops).
-        parts = self.norm(self.linear(torch.cat([x, h.to(x.dtype)], dim=-1)).float())
+        h_input = h.to(x.dtype) if h_input is None else h_input
+        norm = self.norm
+        parts = F.layer_norm(
+            self.linear(torch.cat([x, h_input], dim=-1)).float(),
+            norm.normalized_shape,
+            norm.weight,
+            norm.bias + self.norm_shift,
+            norm.eps,
+        )
         reset, cand, update = parts.split(self.deter, dim=-1)
         cand = torch.tanh(torch.sigmoid(reset) * cand)
-        update = torch.sigmoid(update + self.update_bias)
-        return torch.lerp(h, cand, update)
+        return torch.lerp(h, cand, torch.sigmoid(update))
 
 
 class RSSM(nn.Module):
@@ -80,9 +98,11 @@ class RSSM(nn.Module):
     def sample_latent(
         self, logits_flat: torch.Tensor, sample: bool, generator: torch.Generator | None
     ) -> torch.Tensor:
-        """Straight-through one-hot latent ``[N, stoch·classes]`` from flat logits."""
+        """Straight-through one-hot latent ``[N, stoch·classes]`` from flat logits, in the
+        autocast dtype under autocast (the products read it so; one-hot values are exact)."""
         dist = OneHotStraightThrough(logits_flat.unflatten(-1, (self.stoch, self.classes)))
-        z = dist.sample(generator) if sample else dist.mode()
+        dtype = autocast_dtype(logits_flat.device)
+        z = dist.sample(generator, dtype) if sample else dist.mode(dtype)
         return z.flatten(-2)
 
     def prior_logits(self, h: torch.Tensor) -> torch.Tensor:
@@ -96,11 +116,21 @@ class RSSM(nn.Module):
         sample: bool = True,
         generator: torch.Generator | None = None,
     ) -> dict[str, torch.Tensor]:
-        """One prior step: returns ``{"h", "z", "logits"}`` (logits flat ``[N, stoch·classes]``)."""
-        x = F.elu(self.img_in(torch.cat([state["z"], prev_action], dim=-1)))
-        h = self.gru(x, state["h"])
-        logits = self.prior_logits(h)
-        return {"h": h, "z": self.sample_latent(logits, sample, generator), "logits": logits}
+        """One prior step: returns ``{"h", "h_input", "z", "logits"}`` (logits flat
+        ``[N, stoch·classes]``).
+
+        ``h`` is float32; ``h_input`` is h in the dtype the products read it in (h itself
+        without autocast). Under autocast, h is cast once per step for its three readers (the
+        prior, the features and the next step's GRU), so their gradients sum in that dtype, as
+        autocast's own cached weight casts do. A state without ``h_input`` is cast here.
+        """
+        z = state["z"]
+        x = F.elu(self.img_in(torch.cat([z, prev_action.to(z.dtype)], dim=-1)))
+        h = self.gru(x, state["h"], state.get("h_input"))
+        h_input = autocast_input(h)
+        logits = self.prior_logits(h_input)
+        z = self.sample_latent(logits, sample, generator)
+        return {"h": h, "h_input": h_input, "z": z, "logits": logits}
 
     def obs_step(
         self,
