@@ -56,7 +56,9 @@ def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[to
         x = features.reshape(-1, features.shape[-1])
         weight = torch.cat([layer.weight for layer in firsts])
         bias = torch.cat([layer.bias for layer in firsts])
-        hidden = F.elu(F.linear(x, weight, bias)).split([f.out_features for f in firsts], -1)
+        # In place on the product, as the MLP's ELUs: no second buffer of rows × all heads' units.
+        hidden = F.elu(F.linear(x, weight, bias), inplace=True)
+        hidden = hidden.split([f.out_features for f in firsts], -1)
         return [
             head.net.net[2:](part).reshape(lead).float()
             for head, part in zip(heads, hidden, strict=True)
