@@ -44,8 +44,9 @@ Precision: with ``precision="bfloat16"`` the losses run under ``torch.autocast``
 matrix products and convolutions take bfloat16 inputs; every network returns float32 (heads,
 actor, decoder, latent logits), the GRU's norm, gates and state h are float32, and so are the
 distributions, λ-returns and losses. The posterior scan's step-by-step products (B rows each)
-stay in float32, where bfloat16's casts would cost more than they save. Acting (:meth:`act`)
-always runs in float32.
+stay in float32, where bfloat16's casts would cost more than they save. In imagination the
+sampled latents are made in bfloat16 (one-hot vectors are exact in it) and each step casts h
+once for all its readers. Acting (:meth:`act`) always runs in float32.
 """
 
 from __future__ import annotations
