@@ -71,29 +71,29 @@ def test_bfloat16_losses_and_gradients_follow_float32(obs_space, action_space):
 def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32():
     model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
     rssm = model.world_model.rssm
-    # img_in: imagination's input layer; obs_dist: the posterior scan's output layer.
-    layers = {
-        "img_in": rssm.img_in,
-        "obs_dist": rssm.obs_dist,
-        "gru": rssm.gru,
-        "actor": model.actor.net.net[0],
-    }
+    # img_in: imagination's input layer; gru: its output h (the state).
+    layers = {"img_in": rssm.img_in, "gru": rssm.gru, "actor": model.actor.net.net[0]}
     seen: dict[str, set] = {name: set() for name in layers}
     for name, layer in layers.items():
         layer.register_forward_hook(lambda m, i, out, name=name: seen[name].add(out.dtype))
+    # The GRU's input x: the posterior scan's steps first (L = 5), then imagination's (H = 3).
+    gru_inputs: list[torch.dtype] = []
+    rssm.gru.register_forward_pre_hook(lambda m, args: gru_inputs.append(args[0].dtype))
     batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 5)
     model.compute_losses(batch, {"horizon": 3, "precision": "bfloat16"})
-    # The B-row products of the posterior scan stay in float32 (casts would cost more).
     assert seen == {
         "img_in": {torch.bfloat16},
-        "obs_dist": {torch.float32},
         "gru": {torch.float32},
         "actor": {torch.bfloat16},
     }
+    # The B-row products of the posterior scan stay in float32 (casts would cost more).
+    assert gru_inputs == [torch.float32] * 5 + [torch.bfloat16] * 3
     for values in seen.values():
         values.clear()
+    gru_inputs.clear()
     model.compute_losses(batch, {"horizon": 3})
     assert seen == {name: {torch.float32} for name in layers}
+    assert gru_inputs == [torch.float32] * 8
     assert not torch.is_autocast_enabled("cpu")  # the context ends with the update
 
 

@@ -13,12 +13,15 @@ Feature = concat(h, z).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from auv_ray.algorithms.dreamerv2.autocast import autocast_dtype, autocast_input
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
+from auv_ray.algorithms.dreamerv2.networks.scan_linear import ScanLinear
 
 
 class LayerNormGRUCell(nn.Module):
@@ -42,16 +45,22 @@ class LayerNormGRUCell(nn.Module):
         self.register_buffer("norm_shift", shift, persistent=False)
 
     def forward(
-        self, x: torch.Tensor, h: torch.Tensor, h_input: torch.Tensor | None = None
+        self,
+        x: torch.Tensor,
+        h: torch.Tensor,
+        h_input: torch.Tensor | None = None,
+        linear: Callable[[torch.Tensor], torch.Tensor] | None = None,
     ) -> torch.Tensor:
         """``h'`` from input ``x`` and state ``h``; ``h_input``, if given, is h already in x's
-        dtype (a cast shared with h's other readers)."""
+        dtype (a cast shared with h's other readers); ``linear``, if given, computes
+        ``self.linear`` (a :class:`ScanLinear` of its weights in a scan)."""
         # Under bfloat16 autocast the product runs in bfloat16 and the norm and the gates in
         # float32, so h stays float32 (in float32 both casts are no-ops).
         h_input = h.to(x.dtype) if h_input is None else h_input
         norm = self.norm
+        linear = self.linear if linear is None else linear
         parts = F.layer_norm(
-            self.linear(torch.cat([x, h_input], dim=-1)).float(),
+            linear(torch.cat([x, h_input], dim=-1)).float(),
             norm.normalized_shape,
             norm.weight,
             norm.bias + self.norm_shift,
@@ -180,8 +189,6 @@ class RSSM(nn.Module):
         action_in_B_L = F.linear(actions_B_L, w_img_in[:, stoch_dim:], self.img_in.bias)
         w_obs_out = self.obs_out.weight
         embed_in_B_L = F.linear(embed_B_L, w_obs_out[:, self.deter :], self.obs_out.bias)
-        w_img_z = w_img_in[:, :stoch_dim]
-        w_obs_h = w_obs_out[:, : self.deter]
         h, z = state["h"], state["z"]
         hs, zs, post_logits = [], [], []
         # Per-step slices by unbind (one gradient stack, not a zero-filled [B, L, ...] per step);
@@ -193,13 +200,19 @@ class RSSM(nn.Module):
         # Each step's products have only B rows, where the casts of bfloat16 autocast cost more
         # than they save: the scan runs in float32 (autocast off; no-op without autocast).
         with torch.autocast(embed_B_L.device.type, enabled=False):
+            # The products with the same weights at every step form their weight gradients in
+            # one product over all steps (ScanLinear) instead of one per step.
+            img_z = ScanLinear(w_img_in[:, :stoch_dim])
+            gru_linear = ScanLinear(self.gru.linear.weight, self.gru.linear.bias)
+            obs_h = ScanLinear(w_obs_out[:, : self.deter])
+            obs_dist = ScanLinear(self.obs_dist.weight, self.obs_dist.bias)
             for t in range(length):
                 if resets[t]:
                     h = h * keeps[t]
                     z = z * keeps[t]
-                x = F.elu(F.linear(z, w_img_z) + action_ins[t])
-                h = self.gru(x, h)
-                logits = self.obs_dist(F.elu(F.linear(h, w_obs_h) + embed_ins[t]))
+                x = F.elu(img_z(z) + action_ins[t])
+                h = self.gru(x, h, linear=gru_linear)
+                logits = obs_dist(F.elu(obs_h(h) + embed_ins[t]))
                 z = self.sample_latent(logits, sample, generator)
                 hs.append(h)
                 zs.append(z)
