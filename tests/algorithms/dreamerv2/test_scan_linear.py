@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import gc
+
 import pytest
 import torch
 import torch.nn.functional as F
@@ -62,6 +64,22 @@ def test_each_backward_pass_forms_its_own_gradient():
     (second,) = torch.autograd.grad(loss, weight)
     torch.testing.assert_close(first, want)
     torch.testing.assert_close(second, want)
+
+
+def test_a_finished_backward_pass_leaves_nothing_alive():
+    # The steps keep (g_t, x_t) for the weight's gradient; x_t's graph node must not keep them,
+    # or every pass's graph would form a cycle Python's collector cannot free.
+    weight, bias, h0 = _params()
+
+    def live_tensors() -> int:
+        gc.collect()
+        return sum(isinstance(o, torch.Tensor) for o in gc.get_objects())
+
+    counts = []
+    for _ in range(4):
+        torch.autograd.grad(_recurrence(ScanLinear(weight, bias), h0), (weight, bias))
+        counts.append(live_tensors())
+    assert counts[1:] == counts[:1] * 3, counts
 
 
 def test_plain_linear_where_there_is_no_gradient_to_form():

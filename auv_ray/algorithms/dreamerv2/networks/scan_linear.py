@@ -94,6 +94,9 @@ class _StepLinear(torch.autograd.Function):
     def backward(ctx, grad):
         x, weight = ctx.saved_tensors
         if ctx.needs_input_grad[1] or ctx.needs_input_grad[2]:
-            ctx.tape.append((_graph_task_id(), grad, x))
+            # Detached: x's graph node would otherwise hold the tape that holds x, a cycle
+            # through autograd's C++ nodes that Python's collector cannot free (every update's
+            # graph would stay in memory).
+            ctx.tape.append((_graph_task_id(), grad.detach(), x.detach()))
         grad_x = grad.mm(weight) if ctx.needs_input_grad[0] else None
         return grad_x, None, None, None
