@@ -22,10 +22,8 @@ def autocast_input(x: torch.Tensor) -> torch.Tensor:
     These are the values the matrix products would cast ``x`` to; casting once lets every
     consumer of ``x`` share the cast instead of repeating it.
     """
-    device = x.device.type
-    if torch.is_autocast_enabled(device):
-        return x.to(torch.get_autocast_dtype(device))
-    return x
+    dtype = autocast_dtype(x.device)
+    return x if dtype is None else x.to(dtype)
 
 
 @contextmanager
