@@ -23,6 +23,10 @@ this repository (e.g. a ``git worktree`` of an older commit), interleaved with t
 change is measured as a ratio against its predecessor in one run. The baseline runs its own
 default precision (float32); with ``--bf16`` the table also gives bfloat16 against it.
 
+The process keeps freed heap memory for reuse as the DreamerV2 learner does
+(``keep_freed_memory``, glibc ``mallopt``), unless ``--heap default``; the setting is
+process-wide, so every contender in a run has the same one.
+
 The per-part table comes from one ``torch.profiler`` pass per row (after the timed updates):
 milliseconds inside the model's ``dreamer/*`` ranges (encoder, RSSM posterior scan, decoder,
 imagination loop, prediction heads) and the benchmark's own ones (per-optimizer backward,
@@ -55,6 +59,8 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch.profiler import ProfilerActivity, profile, record_function  # noqa: E402
+
+from auv_ray.algorithms.dreamerv2.heap_memory import keep_freed_memory  # noqa: E402
 
 RLLIB_SIZES = ("nano", "micro", "mini", "XXS", "XS", "S")
 OBS_KINDS = ("vector", "image")
@@ -411,6 +417,7 @@ def print_tables(rows: list[dict], args) -> None:
     print(
         f"B={args.batch} L={args.length} H={args.horizon}, {args.device}, "
         f"torch threads {args.threads}, {args.clock} seconds, "
+        f"heap {'keeps freed memory' if args.heap_kept else 'as the C library defaults'}, "
         f"{args.repeats} interleaved repeats after {args.warmup} warm-up; ratios = medians of "
         "per-repeat ratios; load = 1-min load average during the row"
     )
@@ -490,6 +497,13 @@ def main() -> None:
     parser.add_argument(
         "--baseline-tree", default=None, help="another checkout to time interleaved with ours"
     )
+    parser.add_argument(
+        "--heap",
+        choices=("keep", "default"),
+        default="keep",
+        help="keep: the process keeps freed heap memory, as the DreamerV2 learner does "
+        "(every contender gets it); default: the C library's own settings",
+    )
     args = parser.parse_args()
     if args.threads < 1:
         parser.error(f"--threads must be >= 1, got {args.threads}")
@@ -498,6 +512,7 @@ def main() -> None:
             parser.error("--device cuda: torch sees no CUDA device")
         args.clock, args.no_profile = "wall", True  # CPU seconds do not measure GPU work
     torch.set_num_threads(args.threads)
+    args.heap_kept = args.heap == "keep" and keep_freed_memory()
     logging.basicConfig(level=logging.WARNING)
     classes = {"ours": load_model_class(None)}
     if args.baseline_tree is not None:

@@ -89,6 +89,10 @@ def _positive(value):
     return None if _is_number(value) and value > 0 else "must be > 0"
 
 
+def _boolean(value):
+    return None if isinstance(value, bool) else "must be True or False"
+
+
 #: Settings outside the loss config, each with its check (a message or None).
 _SETTING_CHECKS = (
     ("expl_noise", _number_in(0.0, 1.0, True)),
@@ -101,6 +105,7 @@ _SETTING_CHECKS = (
     ("max_consecutive_nonfinite", _int_at_least(0)),
     ("train_steps", _int_at_least(1)),
     ("pretrain_updates", _int_at_least(0)),
+    ("keep_freed_memory", _boolean),
 )
 
 
@@ -187,6 +192,10 @@ class DreamerV2Config(AlgorithmConfig):
         self.replay_memory_check = True  # refuse capacities whose rows exceed the memory limit
         self.store_replay_in_checkpoint = False
         self.torch_num_threads: int | None = 1  # 2-core machines: see notes on oversubscription
+        # The learner's process keeps the memory that freed tensors leave for the next update
+        # instead of returning it to the kernel (glibc only; `heap_memory.py`): no page faults
+        # on fresh pages in every update.
+        self.keep_freed_memory = True
         # RLlib settings that Dreamer fixes or defaults differently.
         self.lr = None
         self.train_batch_size = None
@@ -243,6 +252,7 @@ class DreamerV2Config(AlgorithmConfig):
         replay_memory_check: bool = NotProvided,
         store_replay_in_checkpoint: bool = NotProvided,
         torch_num_threads: int | None = NotProvided,
+        keep_freed_memory: bool = NotProvided,
         **kwargs,
     ) -> DreamerV2Config:
         """Sets DreamerV2 hyperparameters; ``gamma`` and other RLlib keys pass through."""

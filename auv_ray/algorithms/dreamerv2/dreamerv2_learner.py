@@ -18,6 +18,8 @@ Per update (official ``common/tfutils.py::Optimizer``):
 * ``precision="bfloat16"`` runs the losses under bfloat16 autocast (``DreamerV2Model``); the
   weights, gradients and Adam states stay float32. On a CPU without native bfloat16 (AVX-512
   BF16 / AMX) the products are emulated and slower, which the learner warns about at build.
+* With ``keep_freed_memory`` (the default) the learner's process keeps freed heap memory for
+  the next update instead of faulting in fresh pages each time (``heap_memory.py``).
 * The slow critic is a hard copy of the critic at the first update and every
   ``slow_critic_update`` (100) applied updates; the counters live in the Learner state and
   therefore in checkpoints.
@@ -32,6 +34,8 @@ import torch
 from ray.rllib.core.learner.learner import ParamDict
 from ray.rllib.core.learner.torch.torch_learner import TorchLearner
 from ray.rllib.utils.torch_utils import clip_gradients
+
+from auv_ray.algorithms.dreamerv2.heap_memory import keep_freed_memory
 
 logger = logging.getLogger(__name__)
 
@@ -53,6 +57,8 @@ class DreamerV2TorchLearner(TorchLearner):
     def build(self) -> None:
         if getattr(self.config, "torch_num_threads", None):
             torch.set_num_threads(self.config.torch_num_threads)
+        if getattr(self.config, "keep_freed_memory", False):
+            keep_freed_memory()
         super().build()
         if self.config.precision == "bfloat16" and self._device.type == "cpu":
             if _cpu_bfloat16_supported() is False:

@@ -119,6 +119,7 @@ def test_loss_config_from_mapping_rejects_unknown_keys():
         ({"pretrain_updates": -1}, "pretrain_updates=-1"),
         ({"return_norm_decay": 1.5}, "return_norm_decay=1.5"),
         ({"expl_noise": 2.0}, "expl_noise=2.0"),
+        ({"keep_freed_memory": "yes"}, "keep_freed_memory='yes' must be True or False"),
     ],
 )
 def test_validate_names_the_incoherent_setting(training, fragment):

@@ -9,6 +9,7 @@ from ray.rllib.policy.sample_batch import SampleBatch
 from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+from auv_ray.algorithms.dreamerv2 import dreamerv2_learner as learner_module
 from auv_ray.algorithms.dreamerv2.dreamerv2 import flatten_batch
 from auv_ray.algorithms.dreamerv2.dreamerv2_learner import OPTIMIZER_NAMES
 
@@ -79,6 +80,14 @@ def test_three_adam_optimisers_over_disjoint_parameter_sets():
     assert not slow & {
         id(p) for o in optimizers.values() for g in o.param_groups for p in g["params"]
     }
+
+
+@pytest.mark.parametrize("keep", [True, False])
+def test_build_keeps_freed_memory_as_configured(monkeypatch, keep):
+    calls = []
+    monkeypatch.setattr(learner_module, "keep_freed_memory", lambda: calls.append(1) or True)
+    make_learner(keep_freed_memory=keep)
+    assert len(calls) == (1 if keep else 0)
 
 
 def test_each_optimiser_gets_the_gradient_of_its_own_loss_only():
