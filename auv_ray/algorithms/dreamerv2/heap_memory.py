@@ -24,7 +24,7 @@ _M_MMAP_THRESHOLD = -3
 
 #: Blocks below this size come from the heap (and are reused); larger ones are mapped.
 MMAP_THRESHOLD_BYTES = 1 << 30
-#: glibc versions before 2.26 refuse a threshold above 32 MiB on 64-bit systems.
+#: Older glibc versions refuse a threshold above half their heap size, 32 MiB on 64-bit systems.
 FALLBACK_MMAP_THRESHOLD_BYTES = 32 << 20
 #: The heap's free top is returned to the kernel only beyond this (``mallopt`` takes an int).
 TRIM_THRESHOLD_BYTES = 2**31 - 1
