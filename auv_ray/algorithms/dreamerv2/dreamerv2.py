@@ -15,6 +15,7 @@ runs the loop of the official ``train.py``:
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from typing import Any
@@ -42,6 +43,7 @@ from auv_ray.algorithms.dreamerv2.loss_config import (
 )
 from auv_ray.algorithms.dreamerv2.loss_config import (
     DreamerV2LossConfig,
+    check_value,
     config_name,
     loss_config_errors,
 )
@@ -89,10 +91,6 @@ def _positive(value):
     return None if _is_number(value) and value > 0 else "must be > 0"
 
 
-def _boolean(value):
-    return None if isinstance(value, bool) else "must be True or False"
-
-
 #: Settings outside the loss config, each with its check (a message or None).
 _SETTING_CHECKS = (
     ("expl_noise", _number_in(0.0, 1.0, True)),
@@ -105,7 +103,7 @@ _SETTING_CHECKS = (
     ("max_consecutive_nonfinite", _int_at_least(0)),
     ("train_steps", _int_at_least(1)),
     ("pretrain_updates", _int_at_least(0)),
-    ("keep_freed_memory", _boolean),
+    ("keep_freed_memory", functools.partial(check_value, ("bool",))),
 )
 
 

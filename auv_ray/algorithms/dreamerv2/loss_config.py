@@ -82,8 +82,9 @@ def config_name(field_name: str) -> str:
     return FIELDS[field_name].metadata["config_name"] or field_name
 
 
-def _check(check: tuple, value: Any) -> str | None:
-    """What is wrong with ``value`` under ``check``, or None."""
+def check_value(check: tuple, value: Any) -> str | None:
+    """What is wrong with ``value`` under ``check`` (a field's check, e.g. ``("bool",)``), or
+    None."""
     kind = check[0]
     if kind == "bool":
         return None if isinstance(value, bool) else "must be True or False"
@@ -113,7 +114,7 @@ def loss_config_errors(values: Mapping[str, Any]) -> list[str]:
     """One message per bad value, e.g. ``"kl_balance=1.5 must lie in [0, 1]"``."""
     errors = []
     for name, value in values.items():
-        problem = _check(FIELDS[name].metadata["check"], value)
+        problem = check_value(FIELDS[name].metadata["check"], value)
         if problem:
             errors.append(f"{config_name(name)}={value!r} {problem}")
     return errors
@@ -124,5 +125,6 @@ __all__ = [
     "PRECISIONS",
     "REWARD_TRANSFORMS",
     "DreamerV2LossConfig",
+    "check_value",
     "loss_config_errors",
 ]
