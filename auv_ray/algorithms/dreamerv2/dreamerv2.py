@@ -15,7 +15,6 @@ runs the loop of the official ``train.py``:
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 from typing import Any
@@ -65,45 +64,23 @@ _COUNTER_KEYS = (
 _ALGO_STATE_KEY = "dreamerv2"
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+#: A number > 0 (as the loss config's ``return_norm_limit``).
+_POSITIVE = ("range", 0.0, float("inf"), False, False)
 
-
-def _is_int_at_least(value, minimum: int) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
-
-
-def _int_at_least(minimum: int):
-    return lambda v: None if _is_int_at_least(v, minimum) else f"must be an int >= {minimum}"
-
-
-def _number_in(low: float, high: float, high_closed: bool):
-    def check(value):
-        inside = (
-            _is_number(value) and low <= value and (value <= high if high_closed else value < high)
-        )
-        return None if inside else f"must lie in [{low:g}, {high:g}{']' if high_closed else ')'}"
-
-    return check
-
-
-def _positive(value):
-    return None if _is_number(value) and value > 0 else "must be > 0"
-
-
-#: Settings outside the loss config, each with its check (a message or None).
+#: Settings outside the loss config, each with its check in the loss config's terms
+#: (:func:`check_value`).
 _SETTING_CHECKS = (
-    ("expl_noise", _number_in(0.0, 1.0, True)),
-    ("batch_size_B", _int_at_least(1)),
-    ("batch_length_L", _int_at_least(2)),
-    ("adam_eps", _positive),
-    ("grad_clip_norm", _positive),
-    ("weight_decay", _number_in(0.0, 1.0, False)),
-    ("slow_critic_update", _int_at_least(1)),
-    ("max_consecutive_nonfinite", _int_at_least(0)),
-    ("train_steps", _int_at_least(1)),
-    ("pretrain_updates", _int_at_least(0)),
-    ("keep_freed_memory", functools.partial(check_value, ("bool",))),
+    ("expl_noise", ("range", 0.0, 1.0, True, True)),
+    ("batch_size_B", ("int", 1)),
+    ("batch_length_L", ("int", 2)),
+    ("adam_eps", _POSITIVE),
+    ("grad_clip_norm", _POSITIVE),
+    ("weight_decay", ("range", 0.0, 1.0, True, False)),
+    ("slow_critic_update", ("int", 1)),
+    ("max_consecutive_nonfinite", ("int", 0)),
+    ("train_steps", ("int", 1)),
+    ("pretrain_updates", ("int", 0)),
+    ("keep_freed_memory", ("bool",)),
 )
 
 
@@ -280,7 +257,7 @@ class DreamerV2Config(AlgorithmConfig):
         errors = loss_config_errors(self._loss_values())
         for name, check in _SETTING_CHECKS:
             value = getattr(self, name)
-            problem = check(value)
+            problem = check_value(check, value)
             if problem:
                 errors.append(f"{name}={value!r} {problem}")
         for check in (
@@ -312,20 +289,21 @@ class DreamerV2Config(AlgorithmConfig):
                 f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
                 "both set; set one of them (the other None)"
             )
-        if self.training_ratio is not None and not self.training_ratio > 0:
-            errors.append(f"training_ratio={self.training_ratio} must be > 0")
-        if self.train_every is not None and not _is_int_at_least(self.train_every, 1):
-            errors.append(f"train_every={self.train_every!r} must be an int >= 1")
+        for name, check in (("training_ratio", _POSITIVE), ("train_every", ("int", 1))):
+            value = getattr(self, name)
+            problem = None if value is None else check_value(check, value)
+            if problem:
+                errors.append(f"{name}={value!r} {problem}")
         for name in ("world_model_lr", "actor_lr", "critic_lr"):
             value = getattr(self, name)
             is_schedule = isinstance(value, list | tuple)  # an RLlib lr schedule
-            if not is_schedule and not (_is_number(value) and value > 0):
+            if not is_schedule and check_value(_POSITIVE, value):
                 errors.append(f"{name}={value!r} must be > 0 (or an RLlib lr schedule)")
         return errors
 
     def _batch_errors(self) -> list[str]:
-        if not (
-            _is_int_at_least(self.batch_size_B, 1) and _is_int_at_least(self.batch_length_L, 2)
+        if check_value(("int", 1), self.batch_size_B) or check_value(
+            ("int", 2), self.batch_length_L
         ):
             return []  # reported by _SETTING_CHECKS
         rows = self.batch_size_B * self.batch_length_L

@@ -120,6 +120,11 @@ def test_loss_config_from_mapping_rejects_unknown_keys():
         ({"return_norm_decay": 1.5}, "return_norm_decay=1.5"),
         ({"expl_noise": 2.0}, "expl_noise=2.0"),
         ({"keep_freed_memory": "yes"}, "keep_freed_memory='yes' must be True or False"),
+        ({"training_ratio": "high"}, "training_ratio='high' must be a number"),
+        ({"train_every": 2.5}, "train_every=2.5 must be an int >= 1"),
+        ({"batch_size_B": True}, "batch_size_B=True must be an int >= 1"),
+        ({"adam_eps": 0.0}, "adam_eps=0.0 must lie in (0, inf)"),
+        ({"expl_noise": "none"}, "expl_noise='none' must be a number"),
     ],
 )
 def test_validate_names_the_incoherent_setting(training, fragment):
