@@ -115,7 +115,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(given)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     from auv_ray.experiments import cluster, sweeps
+    from auv_ray.experiments.threads import torch_threads
 
+    try:
+        torch_threads()  # a bad $AUV_RAY_TORCH_THREADS fails here, not in every worker
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     try:
         plan = sweeps.resolve_sweep(
             args.sweep,

@@ -10,7 +10,10 @@ import os
 import socket
 from typing import Any
 
-# Environment every Ray worker process gets (thread limits, headless pygame, no telemetry).
+from auv_ray.experiments.threads import TORCH_THREADS_ENV, torch_threads
+
+# Environment every Ray worker process gets (thread limits, headless pygame, no telemetry); the
+# torch thread count (``$AUV_RAY_TORCH_THREADS``) is added when Ray starts.
 WORKER_ENV_VARS = {
     "OMP_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
@@ -79,7 +82,7 @@ def start_ray(address: str | None, *, num_cpus: int | None = None) -> dict[str, 
 
     if ray.is_initialized():
         return ray.cluster_resources()
-    runtime_env = {"env_vars": dict(WORKER_ENV_VARS)}
+    runtime_env = {"env_vars": {**WORKER_ENV_VARS, TORCH_THREADS_ENV: str(torch_threads())}}
     if address and address != "auto":
         probe_address(address)
     if address:
