@@ -57,3 +57,32 @@ def test_ray_workers_get_the_thread_count(monkeypatch, address):
     env_vars = calls[0]["runtime_env"]["env_vars"]
     assert env_vars[TORCH_THREADS_ENV] == "2"
     assert env_vars["OMP_NUM_THREADS"] == "1"
+
+
+@pytest.mark.slow
+def test_a_trial_and_its_learner_take_the_thread_count(monkeypatch, tmp_path):
+    """The DreamerV2 learner sets its own thread count when it is built; the trial's
+    ``on_algorithm_init`` callback runs after that, so the variable wins in the trial process."""
+    import ray
+
+    from auv_ray.experiments.environments import register_experiment_env
+    from auv_ray.experiments.runner import trial_config
+    from auv_ray.experiments.sweeps import resolve_sweep
+
+    before = torch.get_num_threads()
+    monkeypatch.setenv(TORCH_THREADS_ENV, "2")
+    plan = resolve_sweep("smoke", storage_path=tmp_path)
+    exp = next(e for e in plan.experiments if e.algorithm == "dreamerv2")
+    register_experiment_env(exp.env)
+    config = trial_config(exp, exp.trials()[0]).env_runners(num_env_runners=0)
+    ray.init(num_cpus=2, include_dashboard=False)
+    algo = None
+    try:
+        torch.set_num_threads(1)
+        algo = config.build_algo()
+        assert torch.get_num_threads() == 2
+    finally:
+        if algo is not None:
+            algo.stop()
+        ray.shutdown()
+        torch.set_num_threads(before)
