@@ -9,6 +9,11 @@ failed and which one it went on from, and only when none loads raises one error 
 checkpoint, the cause and where the trial's results are. The algorithm's own state carries its
 iteration count, so the trial continues from the earlier iteration and the result logs replace
 the rows of the iterations it redoes (``auv_ray.experiments.result_logs``).
+
+On remote storage (``s3://``, ``gs://``, any pyarrow filesystem) Tune loads a download of the
+checkpoint in a temporary ``checkpoint_tmp_*`` folder; the earlier checkpoints are then listed
+and downloaded from the trial's folder on that storage. Only folders named as Tune names them
+(``checkpoint_`` and digits) count, so another trial's download never does.
 """
 
 from __future__ import annotations
@@ -16,25 +21,55 @@ from __future__ import annotations
 import json
 import logging
 import math
+import posixpath
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 logger = logging.getLogger(__name__)
+
+#: Tune's name of a trial's checkpoint folder (``checkpoint_000003``).
+_CHECKPOINT_NAME = re.compile(r"checkpoint_\d+")
 
 
 class CheckpointLoadError(RuntimeError):
     """No checkpoint of the trial could be loaded."""
 
 
+def is_checkpoint_name(name: str) -> bool:
+    """Whether ``name`` is a trial's checkpoint folder as Tune names it (not a download)."""
+    return _CHECKPOINT_NAME.fullmatch(name) is not None
+
+
 def earlier_checkpoints(checkpoint_dir: Path) -> list[Path]:
     """The trial's ``checkpoint_*`` folders older than ``checkpoint_dir``, newest first."""
-    if not checkpoint_dir.name.startswith("checkpoint_"):
+    if not is_checkpoint_name(checkpoint_dir.name):
         return []
     siblings = (
         p
         for p in checkpoint_dir.parent.glob("checkpoint_*")
-        if p.is_dir() and p.name < checkpoint_dir.name
+        if is_checkpoint_name(p.name) and p.is_dir() and p.name < checkpoint_dir.name
     )
     return sorted(siblings, reverse=True)
+
+
+def earlier_stored_checkpoints(filesystem, checkpoint_path: str) -> list[str]:
+    """:func:`earlier_checkpoints` on a pyarrow filesystem: paths there, newest first."""
+    import pyarrow.fs
+
+    parent, name = posixpath.split(checkpoint_path.rstrip("/"))
+    if not is_checkpoint_name(name):
+        return []
+    infos = filesystem.get_file_info(pyarrow.fs.FileSelector(parent, allow_not_found=True))
+    names = (
+        info.base_name
+        for info in infos
+        if info.type == pyarrow.fs.FileType.Directory
+        and is_checkpoint_name(info.base_name)
+        and info.base_name < name
+    )
+    return [posixpath.join(parent, n) for n in sorted(names, reverse=True)]
 
 
 def results_by_checkpoint(trial_dir: Path) -> dict[str, dict]:
@@ -42,8 +77,22 @@ def results_by_checkpoint(trial_dir: Path) -> dict[str, dict]:
     result_file = Path(trial_dir) / "result.json"
     if not result_file.is_file():
         return {}
+    return _results_by_checkpoint(result_file.read_text())
+
+
+def _stored_total_time_s(filesystem, checkpoint_path: str) -> float:
+    parent, name = posixpath.split(checkpoint_path.rstrip("/"))
+    try:
+        with filesystem.open_input_stream(posixpath.join(parent, "result.json")) as stream:
+            text = stream.read().decode()
+    except (OSError, UnicodeDecodeError):
+        return math.nan
+    return float(_results_by_checkpoint(text).get(name, {}).get("time_total_s", math.nan))
+
+
+def _results_by_checkpoint(text: str) -> dict[str, dict]:
     results = {}
-    for line in result_file.read_text().splitlines():
+    for line in text.splitlines():
         try:
             row = json.loads(line)
         except json.JSONDecodeError:
@@ -64,19 +113,87 @@ def _describe(error: BaseException) -> str:
     return f"{type(error).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
+class _LocalTrial:
+    """The failed checkpoint and its earlier siblings in a local trial folder."""
+
+    def __init__(self, checkpoint_dir):
+        self.wanted = str(checkpoint_dir)
+        self.trial_dir = str(Path(checkpoint_dir).parent)
+
+    def candidates(self) -> list[str]:
+        return [str(p) for p in earlier_checkpoints(Path(self.wanted))]
+
+    @contextmanager
+    def local_dir(self, candidate: str) -> Iterator[str]:
+        yield candidate
+
+    def total_time_s(self, candidate: str) -> float:
+        return recorded_total_time_s(Path(candidate))
+
+
+class _StoredTrial:
+    """The failed checkpoint and its earlier siblings in a trial folder on remote storage."""
+
+    def __init__(self, filesystem, checkpoint_path: str):
+        self.filesystem = filesystem
+        self.wanted = checkpoint_path.rstrip("/")
+        self.trial_dir = posixpath.dirname(self.wanted)
+
+    def candidates(self) -> list[str]:
+        return earlier_stored_checkpoints(self.filesystem, self.wanted)
+
+    @contextmanager
+    def local_dir(self, candidate: str) -> Iterator[str]:
+        from ray.tune import Checkpoint
+
+        with Checkpoint(candidate, filesystem=self.filesystem).as_directory() as local_dir:
+            yield local_dir
+
+    def total_time_s(self, candidate: str) -> float:
+        return _stored_total_time_s(self.filesystem, candidate)
+
+
+def _remote_checkpoint(checkpoint_path) -> tuple | None:
+    """``(filesystem, path)`` of what Tune restores when it lies on remote storage, else None."""
+    checkpoint = getattr(checkpoint_path, "checkpoint", checkpoint_path)
+    filesystem = getattr(checkpoint, "filesystem", None)
+    if filesystem is None:
+        return None
+    import pyarrow.fs
+
+    if isinstance(filesystem, pyarrow.fs.LocalFileSystem):
+        return None
+    return filesystem, str(checkpoint.path)
+
+
 class EarlierCheckpointOnFailure:
     """Mixin for a Tune-run RLlib ``Algorithm``: fall back to an earlier checkpoint on load."""
 
+    #: ``(filesystem, path)`` of the remote checkpoint being restored (Tune loads a download).
+    _stored_checkpoint: tuple | None = None
+
+    def restore(self, checkpoint_path, *args, **kwargs):
+        self._stored_checkpoint = _remote_checkpoint(checkpoint_path)
+        try:
+            return super().restore(checkpoint_path, *args, **kwargs)
+        finally:
+            self._stored_checkpoint = None
+
     def load_checkpoint(self, checkpoint_dir) -> None:
-        wanted = Path(checkpoint_dir)
         try:
             super().load_checkpoint(checkpoint_dir)
             return
         except Exception as error:  # noqa: BLE001 - any failure to load is a corrupt checkpoint
             first_error = error
-        for candidate in earlier_checkpoints(wanted):
+        stored = self._stored_checkpoint
+        if stored is not None and not is_checkpoint_name(Path(checkpoint_dir).name):
+            trial = _StoredTrial(*stored)  # a download; the trial's folder is on the storage
+        else:
+            trial = _LocalTrial(checkpoint_dir)
+        for candidate in trial.candidates():
             try:
-                super().load_checkpoint(str(candidate))
+                with trial.local_dir(candidate) as candidate_dir:
+                    super().load_checkpoint(candidate_dir)
             except Exception as error:  # noqa: BLE001
                 logger.warning(
                     "checkpoint %s cannot be loaded either (%s)", candidate, _describe(error)
@@ -84,15 +201,16 @@ class EarlierCheckpointOnFailure:
                 continue
             logger.warning(
                 "checkpoint %s cannot be loaded (%s); the trial goes on from the earlier %s",
-                wanted,
+                trial.wanted,
                 _describe(first_error),
-                candidate.name,
+                posixpath.basename(candidate),
             )
-            time_total_s = recorded_total_time_s(candidate)
+            time_total_s = trial.total_time_s(candidate)
             if math.isfinite(time_total_s):
                 self._time_total = time_total_s  # Tune set it from the checkpoint that failed
             return
         raise CheckpointLoadError(
-            f"checkpoint {wanted} cannot be loaded ({_describe(first_error)}) and no earlier "
-            f"checkpoint_* of this trial loads; its results so far are kept in {wanted.parent}"
+            f"checkpoint {trial.wanted} cannot be loaded ({_describe(first_error)}) and no "
+            f"earlier checkpoint_* of this trial loads; its results so far are kept in "
+            f"{trial.trial_dir}"
         ) from first_error
