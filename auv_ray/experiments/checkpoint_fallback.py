@@ -61,7 +61,11 @@ def earlier_stored_checkpoints(filesystem, checkpoint_path: str) -> list[str]:
     parent, name = posixpath.split(checkpoint_path.rstrip("/"))
     if not is_checkpoint_name(name):
         return []
-    infos = filesystem.get_file_info(pyarrow.fs.FileSelector(parent, allow_not_found=True))
+    try:
+        infos = filesystem.get_file_info(pyarrow.fs.FileSelector(parent, allow_not_found=True))
+    except OSError as error:  # e.g. no permission to list the bucket
+        logger.warning("cannot list the checkpoints in %s (%s)", parent, _describe(error))
+        return []
     names = (
         info.base_name
         for info in infos

@@ -12,6 +12,7 @@ from auv_ray.experiments.checkpoint_fallback import (
     CheckpointLoadError,
     EarlierCheckpointOnFailure,
     earlier_checkpoints,
+    earlier_stored_checkpoints,
     recorded_total_time_s,
 )
 
@@ -109,6 +110,15 @@ def test_on_remote_storage_no_checkpoint_loads_gives_one_error(tmp_path):
     message = str(error.value)
     assert message.startswith("checkpoint PPO_seed=0/checkpoint_000002 cannot be loaded")
     assert message.endswith("its results so far are kept in PPO_seed=0")
+
+
+def test_storage_that_cannot_be_listed_gives_no_candidates(caplog):
+    class Unlistable:
+        def get_file_info(self, selector):
+            raise PermissionError("AWS Error ACCESS_DENIED during ListObjectsV2")
+
+    assert earlier_stored_checkpoints(Unlistable(), "bucket/trial/checkpoint_000002") == []
+    assert "cannot list the checkpoints in bucket/trial (PermissionError: AWS Error" in caplog.text
 
 
 def test_downloads_and_other_folders_are_never_candidates(tmp_path):
