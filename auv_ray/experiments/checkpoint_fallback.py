@@ -44,18 +44,15 @@ def is_checkpoint_name(name: str) -> bool:
 
 def earlier_checkpoints(checkpoint_dir: Path) -> list[Path]:
     """The trial's ``checkpoint_*`` folders older than ``checkpoint_dir``, newest first."""
-    if not is_checkpoint_name(checkpoint_dir.name):
-        return []
-    siblings = (
-        p
-        for p in checkpoint_dir.parent.glob("checkpoint_*")
-        if is_checkpoint_name(p.name) and p.is_dir() and p.name < checkpoint_dir.name
-    )
-    return sorted(siblings, reverse=True)
+    import pyarrow.fs
+
+    local = pyarrow.fs.LocalFileSystem()
+    return [Path(p) for p in earlier_stored_checkpoints(local, _local_path(checkpoint_dir))]
 
 
 def earlier_stored_checkpoints(filesystem, checkpoint_path: str) -> list[str]:
-    """:func:`earlier_checkpoints` on a pyarrow filesystem: paths there, newest first."""
+    """The trial's ``checkpoint_*`` folders older than ``checkpoint_path`` on a pyarrow
+    filesystem (local or remote): their paths there, newest first."""
     import pyarrow.fs
 
     parent, name = posixpath.split(checkpoint_path.rstrip("/"))
@@ -84,7 +81,12 @@ def results_by_checkpoint(trial_dir: Path) -> dict[str, dict]:
     return _results_by_checkpoint(result_file.read_text())
 
 
+def _local_path(path) -> str:
+    return str(Path(path).absolute())  # pyarrow's local filesystem takes absolute paths
+
+
 def _stored_total_time_s(filesystem, checkpoint_path: str) -> float:
+    """``time_total_s`` of the result the checkpoint was saved with (``result.json``), or NaN."""
     parent, name = posixpath.split(checkpoint_path.rstrip("/"))
     try:
         with filesystem.open_input_stream(posixpath.join(parent, "result.json")) as stream:
@@ -107,9 +109,10 @@ def _results_by_checkpoint(text: str) -> dict[str, dict]:
 
 
 def recorded_total_time_s(checkpoint_dir: Path) -> float:
-    """``time_total_s`` of the result the checkpoint was saved with (``result.json``), or NaN."""
-    row = results_by_checkpoint(checkpoint_dir.parent).get(checkpoint_dir.name, {})
-    return float(row.get("time_total_s", math.nan))
+    """:func:`_stored_total_time_s` of a local checkpoint folder."""
+    import pyarrow.fs
+
+    return _stored_total_time_s(pyarrow.fs.LocalFileSystem(), _local_path(checkpoint_dir))
 
 
 def _describe(error: BaseException) -> str:
@@ -117,26 +120,9 @@ def _describe(error: BaseException) -> str:
     return f"{type(error).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
-class _LocalTrial:
-    """The failed checkpoint and its earlier siblings in a local trial folder."""
-
-    def __init__(self, checkpoint_dir):
-        self.wanted = str(checkpoint_dir)
-        self.trial_dir = str(Path(checkpoint_dir).parent)
-
-    def candidates(self) -> list[str]:
-        return [str(p) for p in earlier_checkpoints(Path(self.wanted))]
-
-    @contextmanager
-    def local_dir(self, candidate: str) -> Iterator[str]:
-        yield candidate
-
-    def total_time_s(self, candidate: str) -> float:
-        return recorded_total_time_s(Path(candidate))
-
-
-class _StoredTrial:
-    """The failed checkpoint and its earlier siblings in a trial folder on remote storage."""
+class _TrialCheckpoints:
+    """The failed checkpoint and its earlier siblings in the trial's folder on a pyarrow
+    filesystem (local, or the remote storage Tune downloaded the failed one from)."""
 
     def __init__(self, filesystem, checkpoint_path: str):
         self.filesystem = filesystem
@@ -148,6 +134,7 @@ class _StoredTrial:
 
     @contextmanager
     def local_dir(self, candidate: str) -> Iterator[str]:
+        """The candidate as a local folder: itself on a local filesystem, else a download."""
         from ray.tune import Checkpoint
 
         with Checkpoint(candidate, filesystem=self.filesystem).as_directory() as local_dir:
@@ -157,27 +144,17 @@ class _StoredTrial:
         return _stored_total_time_s(self.filesystem, candidate)
 
 
-def _remote_checkpoint(checkpoint_path) -> tuple | None:
-    """``(filesystem, path)`` of what Tune restores when it lies on remote storage, else None."""
-    checkpoint = getattr(checkpoint_path, "checkpoint", checkpoint_path)
-    filesystem = getattr(checkpoint, "filesystem", None)
-    if filesystem is None:
-        return None
-    import pyarrow.fs
-
-    if isinstance(filesystem, pyarrow.fs.LocalFileSystem):
-        return None
-    return filesystem, str(checkpoint.path)
-
-
 class EarlierCheckpointOnFailure:
     """Mixin for a Tune-run RLlib ``Algorithm``: fall back to an earlier checkpoint on load."""
 
-    #: ``(filesystem, path)`` of the remote checkpoint being restored (Tune loads a download).
+    #: ``(filesystem, path)`` of the checkpoint Tune is restoring (it loads a download of a
+    #: remote one), or None.
     _stored_checkpoint: tuple | None = None
 
     def restore(self, checkpoint_path, *args, **kwargs):
-        self._stored_checkpoint = _remote_checkpoint(checkpoint_path)
+        checkpoint = getattr(checkpoint_path, "checkpoint", checkpoint_path)
+        filesystem = getattr(checkpoint, "filesystem", None)
+        self._stored_checkpoint = None if filesystem is None else (filesystem, checkpoint.path)
         try:
             return super().restore(checkpoint_path, *args, **kwargs)
         finally:
@@ -191,9 +168,11 @@ class EarlierCheckpointOnFailure:
             first_error = error
         stored = self._stored_checkpoint
         if stored is not None and not is_checkpoint_name(Path(checkpoint_dir).name):
-            trial = _StoredTrial(*stored)  # a download; the trial's folder is on the storage
+            trial = _TrialCheckpoints(*stored)  # a download; the trial's folder is on the storage
         else:
-            trial = _LocalTrial(checkpoint_dir)
+            import pyarrow.fs
+
+            trial = _TrialCheckpoints(pyarrow.fs.LocalFileSystem(), _local_path(checkpoint_dir))
         for candidate in trial.candidates():
             try:
                 with trial.local_dir(candidate) as candidate_dir:
