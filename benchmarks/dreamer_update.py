@@ -154,6 +154,14 @@ def load_model_class(tree: str | None):
     return cls
 
 
+def learner_uses_fused_adam(tree: str) -> bool:
+    """Whether the DreamerV2 learner of the checkout at ``tree`` builds fused Adam optimizers
+    (the learner of commits before that change stepped the plain, per-tensor Adam)."""
+    path = os.path.join(tree, "auv_ray", "algorithms", "dreamerv2", "dreamerv2_learner.py")
+    with open(path, encoding="utf-8") as source:
+        return "fused=True" in source.read()
+
+
 def ours_update_fn(
     model_class,
     size: str,
@@ -162,15 +170,17 @@ def ours_update_fn(
     horizon: int,
     device="cpu",
     precision: str | None = None,
+    fused_adam: bool = True,
 ):
-    """(update function, parameter counts) for a model with three Adam optimizers; ``precision``
-    None leaves the model's default (a baseline tree may not know the setting)."""
+    """(update function, parameter counts) for a model with three Adam optimizers, fused ones as
+    the learner's unless ``fused_adam`` is False (an older tree's learner); ``precision`` None
+    leaves the model's default (a baseline tree may not know the setting)."""
     obs_space, action_space = spaces(kind)
     model = model_class(obs_space, action_space, {"model_size": size, "seed": 0}).to(device)
     parts = {"world_model": model.world_model, "actor": model.actor, "critic": model.critic}
     lrs = {"world_model": 1e-4, "actor": 8e-5, "critic": 8e-5}
     optimizers = {
-        name: torch.optim.Adam(module.parameters(), lr=lrs[name], eps=1e-5)
+        name: torch.optim.Adam(module.parameters(), lr=lrs[name], eps=1e-5, fused=fused_adam)
         for name, module in parts.items()
     }
     params = {name: list(module.parameters()) for name, module in parts.items()}
@@ -309,13 +319,15 @@ def run_row(size: str, kind: str, args, classes: dict, rllib_cache: dict) -> dic
     """Times one (preset, observation kind) row and profiles our update once."""
     batch = make_batch(kind, args.batch, args.length, device=args.device)
     fns, row = {}, {"size": size, "kind": kind}
-    for name, cls in classes.items():
-        fns[name], counts = ours_update_fn(cls, size, kind, batch, args.horizon, args.device)
+    for name, (cls, fused_adam) in classes.items():
+        fns[name], counts = ours_update_fn(
+            cls, size, kind, batch, args.horizon, args.device, fused_adam=fused_adam
+        )
         if name == "ours":
             row.update(params=counts["total"], wm_params=counts["world_model"])
     if args.bf16:
         fns["bf16"], _ = ours_update_fn(
-            classes["ours"], size, kind, batch, args.horizon, args.device, "bfloat16"
+            classes["ours"][0], size, kind, batch, args.horizon, args.device, "bfloat16"
         )
     print(f"ours {size} {kind}: {row['params']:,} parameters", flush=True)
     if not args.no_rllib:
@@ -514,9 +526,12 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     args.heap_kept = args.heap == "keep" and keep_freed_memory()
     logging.basicConfig(level=logging.WARNING)
-    classes = {"ours": load_model_class(None)}
+    classes = {"ours": (load_model_class(None), True)}
     if args.baseline_tree is not None:
-        classes["baseline"] = load_model_class(args.baseline_tree)
+        classes["baseline"] = (
+            load_model_class(args.baseline_tree),
+            learner_uses_fused_adam(args.baseline_tree),
+        )
     rllib_cache: dict = {}
     rows = []
     for kind in args.obs:

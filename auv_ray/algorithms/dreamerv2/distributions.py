@@ -32,18 +32,11 @@ class OneHotStraightThrough:
 
     def __init__(self, logits: torch.Tensor):
         self.logits = logits
-        if logits.shape[-1] >= 16:
-            # Sampling needs only the probabilities. On CPU, softmax's forward and backward take
-            # 0.51 ms against 0.75 ms for exp(log_softmax) at [800, 16, 16]; for fewer classes
-            # (nano's 4) exp(log_softmax) is the faster one. Equal to float rounding.
-            self.probs = F.softmax(logits, dim=-1)
-        else:
-            self.log_probs = F.log_softmax(logits, dim=-1)
-            self.probs = self.log_probs.exp()
+        self.probs = categorical_probs(logits)
 
     @functools.cached_property
     def log_probs(self) -> torch.Tensor:
-        """Log-probabilities ``[..., classes]`` (on first use, where sampling needed none)."""
+        """Log-probabilities ``[..., classes]`` (on first use: sampling needs none)."""
         return F.log_softmax(self.logits, dim=-1)
 
     def sample(
@@ -59,11 +52,7 @@ class OneHotStraightThrough:
         One uniform per categorical instead of one per class (Gumbel-max): about a third of the
         time for 16 classes.
         """
-        cdf = self.probs.detach().cumsum(-1)
-        uniform = torch.rand(
-            cdf.shape[:-1] + (1,), generator=generator, device=cdf.device, dtype=cdf.dtype
-        ).mul_(cdf[..., -1:])
-        return self._straight_through(_count_at_most(cdf, uniform), dtype)
+        return self._straight_through(sample_index(self.probs.detach(), generator), dtype)
 
     def mode(self, dtype: torch.dtype | None = None) -> torch.Tensor:
         """One-hot of the most likely class, with a straight-through gradient (official code)."""
@@ -79,6 +68,44 @@ class OneHotStraightThrough:
     def entropy(self) -> torch.Tensor:
         """Entropy ``[...]`` in nats."""
         return -(self.probs * self.log_probs).sum(-1)
+
+
+#: Categoricals of at least this many classes take their probabilities from ``softmax``. On CPU,
+#: softmax's forward and backward take 0.51 ms against 0.75 ms for ``exp(log_softmax)`` at
+#: ``[800, 16, 16]``; for fewer classes (nano's 4) ``exp(log_softmax)`` is the faster one. Equal to
+#: float rounding.
+_SOFTMAX_CLASSES = 16
+
+
+def categorical_probs(logits: torch.Tensor) -> torch.Tensor:
+    """Probabilities over the last axis, computed as :class:`OneHotStraightThrough` does."""
+    if logits.shape[-1] >= _SOFTMAX_CLASSES:
+        return F.softmax(logits, dim=-1)
+    return F.log_softmax(logits, dim=-1).exp()
+
+
+def sample_index(probs: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
+    """Class index ``[...]`` (int64) drawn from ``probs`` ``[..., classes]`` by inverse CDF (see
+    :meth:`OneHotStraightThrough.sample`); no gradient."""
+    cdf = probs.cumsum(-1)
+    uniform = torch.rand(
+        cdf.shape[:-1] + (1,), generator=generator, device=cdf.device, dtype=cdf.dtype
+    ).mul_(cdf[..., -1:])
+    return _count_at_most(cdf, uniform)
+
+
+def one_hot(index: torch.Tensor, shape: torch.Size, dtype: torch.dtype) -> torch.Tensor:
+    """One-hot vectors of ``shape`` ``[..., classes]`` in ``dtype``, with the 1 at ``index``."""
+    if index.numel() * shape[-1] < _LARGE_SAMPLE:
+        return torch.zeros(shape, dtype=dtype, device=index.device).scatter_(
+            -1, index.unsqueeze(-1), 1.0
+        )
+    # A 1 at each row's flat offset plus its index: one fill of a flat buffer, about a third
+    # of the time of a scatter along the last axis (a sixth in bfloat16).
+    size, classes = index.numel() * shape[-1], shape[-1]
+    flat_index = index.flatten() + torch.arange(0, size, classes, device=index.device)
+    flat = torch.zeros(size, dtype=dtype, device=index.device)
+    return flat.index_fill_(0, flat_index, 1.0).view(shape)
 
 
 #: Samples of at least this many elements (``[..., classes]``) take the count and the one-hot
@@ -106,15 +133,7 @@ class _OneHotStraightThroughFn(torch.autograd.Function):
     @staticmethod
     def forward(ctx, probs: torch.Tensor, index: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
         ctx.probs_dtype = probs.dtype
-        if probs.numel() < _LARGE_SAMPLE:
-            one_hot = torch.zeros(probs.shape, dtype=dtype, device=probs.device)
-            return one_hot.scatter_(-1, index.unsqueeze(-1), 1.0)
-        # A 1 at each row's flat offset plus its index: one fill of a flat buffer, about a third
-        # of the time of a scatter along the last axis (a sixth in bfloat16).
-        size, classes = probs.numel(), probs.shape[-1]
-        flat_index = index.flatten() + torch.arange(0, size, classes, device=probs.device)
-        one_hot = torch.zeros(size, dtype=dtype, device=probs.device)
-        return one_hot.index_fill_(0, flat_index, 1.0).view(probs.shape)
+        return one_hot(index, probs.shape, dtype)
 
     @staticmethod
     def backward(ctx, grad: torch.Tensor):

@@ -12,6 +12,7 @@ from ray.rllib.core import DEFAULT_MODULE_ID
 from auv_ray.algorithms.dreamerv2 import world_model as world_model_module
 from auv_ray.algorithms.dreamerv2.autocast import frozen_weights_cast
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
+from auv_ray.algorithms.dreamerv2.networks import rssm as rssm_module
 from auv_ray.algorithms.dreamerv2.world_model import frozen
 
 from ._model_inputs import (
@@ -68,7 +69,7 @@ def test_bfloat16_losses_and_gradients_follow_float32(obs_space, action_space):
     torch.testing.assert_close(metrics16["wm/kl"], metrics32["wm/kl"], rtol=2e-2, atol=1e-3)
 
 
-def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32():
+def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32(monkeypatch):
     model = DreamerV2Model(VECTOR_SPACE, BOX_ACTIONS, {"model_size": "nano", "seed": 0})
     rssm = model.world_model.rssm
     # img_in: imagination's input layer; gru: its output h (the state).
@@ -76,9 +77,21 @@ def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32()
     seen: dict[str, set] = {name: set() for name in layers}
     for name, layer in layers.items():
         layer.register_forward_hook(lambda m, i, out, name=name: seen[name].add(out.dtype))
-    # The GRU's input x: the posterior scan's steps first (L = 5), then imagination's (H = 3).
+    # The GRU's input x in imagination's steps (H = 3).
     gru_inputs: list[torch.dtype] = []
     rssm.gru.register_forward_pre_hook(lambda m, args: gru_inputs.append(args[0].dtype))
+    # The posterior scan: the dtypes of everything it reads and returns, and whether autocast is
+    # on while it runs.
+    scans: list[tuple[set, bool]] = []
+    real_scan = rssm_module.posterior_scan
+
+    def recording_scan(weights, shape, *args):
+        outputs = real_scan(weights, shape, *args)
+        tensors = [*weights, *(a for a in args if isinstance(a, torch.Tensor))]
+        scans.append(({t.dtype for t in (*tensors, *outputs)}, torch.is_autocast_enabled("cpu")))
+        return outputs
+
+    monkeypatch.setattr(rssm_module, "posterior_scan", recording_scan)
     batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 5)
     model.compute_losses(batch, {"horizon": 3, "precision": "bfloat16"})
     assert seen == {
@@ -86,14 +99,17 @@ def test_bfloat16_runs_the_products_in_bfloat16_and_keeps_the_state_in_float32()
         "gru": {torch.float32},
         "actor": {torch.bfloat16},
     }
+    assert gru_inputs == [torch.bfloat16] * 3
     # The B-row products of the posterior scan stay in float32 (casts would cost more).
-    assert gru_inputs == [torch.float32] * 5 + [torch.bfloat16] * 3
+    assert scans == [({torch.float32}, False)]
     for values in seen.values():
         values.clear()
     gru_inputs.clear()
+    scans.clear()
     model.compute_losses(batch, {"horizon": 3})
     assert seen == {name: {torch.float32} for name in layers}
-    assert gru_inputs == [torch.float32] * 8
+    assert gru_inputs == [torch.float32] * 3
+    assert scans == [({torch.float32}, False)]
     assert not torch.is_autocast_enabled("cpu")  # the context ends with the update
 
 

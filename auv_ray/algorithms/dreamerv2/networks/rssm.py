@@ -21,7 +21,11 @@ from torch import nn
 
 from auv_ray.algorithms.dreamerv2.autocast import autocast_dtype, autocast_input
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
-from auv_ray.algorithms.dreamerv2.networks.scan_linear import ScanLinear
+from auv_ray.algorithms.dreamerv2.networks.posterior_scan import (
+    ScanShape,
+    ScanWeights,
+    posterior_scan,
+)
 
 
 class LayerNormGRUCell(nn.Module):
@@ -189,38 +193,36 @@ class RSSM(nn.Module):
         action_in_B_L = F.linear(actions_B_L, w_img_in[:, stoch_dim:], self.img_in.bias)
         w_obs_out = self.obs_out.weight
         embed_in_B_L = F.linear(embed_B_L, w_obs_out[:, self.deter :], self.obs_out.bias)
-        h, z = state["h"], state["z"]
-        hs, zs, post_logits = [], [], []
-        # Per-step slices by unbind (one gradient stack, not a zero-filled [B, L, ...] per step);
-        # the reset multiply only at steps where some row starts (×1 changes nothing).
+        # The reset multiply only at steps where some row starts (×1 changes nothing).
         resets = is_first_B_L.detach().bool().any(0).tolist()
-        keeps, action_ins, embed_ins = (
-            x.float().unbind(1) for x in (keep_B_L, action_in_B_L, embed_in_B_L)
+        weights = ScanWeights(
+            img_z=w_img_in[:, :stoch_dim],
+            gru=self.gru.linear.weight,
+            gru_bias=self.gru.linear.bias,
+            norm_weight=self.gru.norm.weight,
+            norm_shift=self.gru.norm.bias + self.gru.norm_shift,
+            obs_h=w_obs_out[:, : self.deter],
+            obs_dist=self.obs_dist.weight,
+            obs_dist_bias=self.obs_dist.bias,
         )
+        shape = ScanShape(self.deter, self.stoch, self.classes, self.gru.norm.eps, sample)
         # Each step's products have only B rows, where the casts of bfloat16 autocast cost more
         # than they save: the scan runs in float32 (autocast off; no-op without autocast).
         with torch.autocast(embed_B_L.device.type, enabled=False):
-            # The products with the same weights at every step form their weight gradients in
-            # one product over all steps (ScanLinear) instead of one per step.
-            img_z = ScanLinear(w_img_in[:, :stoch_dim])
-            gru_linear = ScanLinear(self.gru.linear.weight, self.gru.linear.bias)
-            obs_h = ScanLinear(w_obs_out[:, : self.deter])
-            obs_dist = ScanLinear(self.obs_dist.weight, self.obs_dist.bias)
-            for t in range(length):
-                if resets[t]:
-                    h = h * keeps[t]
-                    z = z * keeps[t]
-                x = F.elu(img_z(z) + action_ins[t])
-                h = self.gru(x, h, linear=gru_linear)
-                logits = obs_dist(F.elu(obs_h(h) + embed_ins[t]))
-                z = self.sample_latent(logits, sample, generator)
-                hs.append(h)
-                zs.append(z)
-                post_logits.append(logits)
-        h_B_L = torch.stack(hs, dim=1)
+            h_B_L, z_B_L, post_logits_B_L = posterior_scan(
+                weights,
+                shape,
+                action_in_B_L.float(),
+                embed_in_B_L.float(),
+                keep_B_L.float(),
+                resets,
+                state["h"].float(),
+                state["z"].float(),
+                generator,
+            )
         return {
             "h": h_B_L,
-            "z": torch.stack(zs, dim=1),
-            "post_logits": torch.stack(post_logits, dim=1),
+            "z": z_B_L,
+            "post_logits": post_logits_B_L,
             "prior_logits": self.prior_logits(h_B_L),
         }
