@@ -74,6 +74,7 @@ def test_three_adam_optimisers_over_disjoint_parameter_sets():
     for name, optim in optimizers.items():
         assert isinstance(optim, torch.optim.Adam)
         assert optim.param_groups[0]["eps"] == 1e-5
+        assert optim.param_groups[0]["fused"]  # one kernel per parameter
         params = {id(p) for g in optim.param_groups for p in g["params"]}
         assert params == {id(p) for p in getattr(model, name).parameters()}
     slow = {id(p) for p in model.slow_critic.parameters()}
