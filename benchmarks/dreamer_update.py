@@ -1,7 +1,7 @@
 """Seconds per DreamerV2 gradient update, where the time goes, and RLlib's DreamerV3 beside it.
 
-One update = world-model + actor + critic losses, a backward pass per optimizer (like the
-learner), global-norm clipping at 100 and three fused Adam steps (as the learner), on a fixed random batch B × L with
+One update = world-model + actor + critic losses, a backward pass per optimizer, global-norm
+clipping at 100 and three fused Adam steps, as in the learner, on a fixed random batch B × L with
 imagination horizon H. Two observation kinds:
 
 * ``vector`` — a Pendulum-shaped batch: 3-dim vector observation, 1-d Box action;
