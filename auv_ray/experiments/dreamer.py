@@ -12,6 +12,7 @@ from typing import Any
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.experiments.algorithm_config import apply_plan
 from auv_ray.experiments.sweeps import ExperimentPlan
+from auv_ray.experiments.threads import torch_threads
 from auv_ray.experiments.trial_algorithms import DreamerV2
 
 ALGORITHM_CLASS = DreamerV2  # ours, corrupt checkpoints skipped (trial_algorithms)
@@ -20,10 +21,14 @@ ALGORITHM_CLASS = DreamerV2  # ours, corrupt checkpoints skipped (trial_algorith
 def build_config(
     plan: ExperimentPlan, *, seed: Any, search_overrides: dict[str, Any] | None = None
 ) -> DreamerV2Config:
-    """A ``DreamerV2Config`` for ``plan`` (``seed`` and overrides may be Tune search objects)."""
-    config = apply_plan(
-        DreamerV2Config(algo_class=DreamerV2), plan, seed=seed, search_overrides=search_overrides
-    )
+    """A ``DreamerV2Config`` for ``plan`` (``seed`` and overrides may be Tune search objects).
+
+    The learners' torch thread count defaults to ``$AUV_RAY_TORCH_THREADS`` (1 without it), so
+    that remote learners (``num_learners >= 1``) take it as the trial's own process does; a
+    ``torch_num_threads`` in the sweep's ``training`` section wins.
+    """
+    base = DreamerV2Config(algo_class=DreamerV2).training(torch_num_threads=torch_threads())
+    config = apply_plan(base, plan, seed=seed, search_overrides=search_overrides)
     if plan.model:
         config = config.rl_module(model_config=dict(plan.model))
     return config

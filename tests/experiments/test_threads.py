@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import torch
 
-from auv_ray.experiments import cluster
+from auv_ray.experiments import cluster, dreamer
+from auv_ray.experiments.sweeps import resolve_sweep
 from auv_ray.experiments.threads import TORCH_THREADS_ENV, limit_torch_threads, torch_threads
 from auv_ray.tune import main
 
@@ -86,3 +89,15 @@ def test_a_trial_and_its_learner_take_the_thread_count(monkeypatch, tmp_path):
             algo.stop()
         ray.shutdown()
         torch.set_num_threads(before)
+
+
+def test_dreamer_learners_take_the_thread_count_unless_the_sweep_sets_one(monkeypatch):
+    # Remote learners (num_learners >= 1) set their threads from the config, not the variable.
+    (plan,) = resolve_sweep("seeds", "quick", algorithms=["dreamerv2"]).experiments
+    monkeypatch.setenv(TORCH_THREADS_ENV, "2")
+    assert dreamer.build_config(plan, seed=0).torch_num_threads == 2
+    monkeypatch.delenv(TORCH_THREADS_ENV)
+    assert dreamer.build_config(plan, seed=0).torch_num_threads == 1
+    monkeypatch.setenv(TORCH_THREADS_ENV, "2")
+    pinned = dataclasses.replace(plan, training={**plan.training, "torch_num_threads": 1})
+    assert dreamer.build_config(pinned, seed=0).torch_num_threads == 1
