@@ -61,7 +61,11 @@ def earlier_stored_checkpoints(filesystem, checkpoint_path: str) -> list[str]:
     try:
         infos = filesystem.get_file_info(pyarrow.fs.FileSelector(parent, allow_not_found=True))
     except OSError as error:  # e.g. no permission to list the bucket
-        logger.warning("cannot list the checkpoints in %s (%s)", parent, _describe(error))
+        logger.warning(
+            "cannot list the checkpoints in %s (%s)",
+            storage_uri(filesystem, parent),
+            _describe(error),
+        )
         return []
     names = (
         info.base_name
@@ -115,6 +119,17 @@ def recorded_total_time_s(checkpoint_dir: Path) -> float:
     return _stored_total_time_s(pyarrow.fs.LocalFileSystem(), _local_path(checkpoint_dir))
 
 
+#: pyarrow filesystem type names that are also URI schemes (``s3://bucket/...``).
+_URI_SCHEMES = ("s3", "gcs", "hdfs", "abfs")
+
+
+def storage_uri(filesystem, path: str) -> str:
+    """``path`` on ``filesystem`` as the user would write it: with its scheme (``s3://…``) on
+    object stores, as is on the local filesystem and on any other."""
+    scheme = getattr(filesystem, "type_name", "local")
+    return f"{scheme}://{path}" if scheme in _URI_SCHEMES else path
+
+
 def _describe(error: BaseException) -> str:
     text = str(error).strip().splitlines()
     return f"{type(error).__name__}: {text[0] if text else ''}".rstrip(": ")
@@ -142,6 +157,9 @@ class _TrialCheckpoints:
 
     def total_time_s(self, candidate: str) -> float:
         return _stored_total_time_s(self.filesystem, candidate)
+
+    def uri(self, path: str) -> str:
+        return storage_uri(self.filesystem, path)
 
 
 class EarlierCheckpointOnFailure:
@@ -179,12 +197,14 @@ class EarlierCheckpointOnFailure:
                     super().load_checkpoint(candidate_dir)
             except Exception as error:  # noqa: BLE001
                 logger.warning(
-                    "checkpoint %s cannot be loaded either (%s)", candidate, _describe(error)
+                    "checkpoint %s cannot be loaded either (%s)",
+                    trial.uri(candidate),
+                    _describe(error),
                 )
                 continue
             logger.warning(
                 "checkpoint %s cannot be loaded (%s); the trial goes on from the earlier %s",
-                trial.wanted,
+                trial.uri(trial.wanted),
                 _describe(first_error),
                 posixpath.basename(candidate),
             )
@@ -193,7 +213,7 @@ class EarlierCheckpointOnFailure:
                 self._time_total = time_total_s  # Tune set it from the checkpoint that failed
             return
         raise CheckpointLoadError(
-            f"checkpoint {trial.wanted} cannot be loaded ({_describe(first_error)}) and no "
-            f"earlier checkpoint_* of this trial loads; its results so far are kept in "
-            f"{trial.trial_dir}"
+            f"checkpoint {trial.uri(trial.wanted)} cannot be loaded ({_describe(first_error)}) "
+            f"and no earlier checkpoint_* of this trial loads; its results so far are kept in "
+            f"{trial.uri(trial.trial_dir)}"
         ) from first_error

@@ -14,6 +14,7 @@ from auv_ray.experiments.checkpoint_fallback import (
     earlier_checkpoints,
     earlier_stored_checkpoints,
     recorded_total_time_s,
+    storage_uri,
 )
 
 
@@ -119,6 +120,20 @@ def test_storage_that_cannot_be_listed_gives_no_candidates(caplog):
 
     assert earlier_stored_checkpoints(Unlistable(), "bucket/trial/checkpoint_000002") == []
     assert "cannot list the checkpoints in bucket/trial (PermissionError: AWS Error" in caplog.text
+
+
+def test_paths_on_object_stores_are_named_with_their_scheme():
+    import pyarrow.fs
+
+    class S3Like:
+        type_name = "s3"
+
+    assert storage_uri(S3Like(), "bucket/results/t/checkpoint_000002") == (
+        "s3://bucket/results/t/checkpoint_000002"
+    )
+    assert storage_uri(pyarrow.fs.LocalFileSystem(), "/tmp/t/checkpoint_000002") == (
+        "/tmp/t/checkpoint_000002"
+    )
 
 
 def test_downloads_and_other_folders_are_never_candidates(tmp_path):
