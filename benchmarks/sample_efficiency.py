@@ -214,13 +214,17 @@ def summarize(args) -> None:
     _plot(rows, curves, results / "comparison.png", args.title)
 
 
+#: Line and marker style per seed (seed modulo their number).
+_STYLES = ("o-", "s--", "^:", "D-.")
+
+
 def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(11, 4.5))
     colors = {"ppo": "tab:blue", "dreamerv2": "tab:red"}
     for (algorithm, seed), group in _groups(rows).items():
         steps = np.array([r["env_steps"] for r in group])
@@ -231,7 +235,7 @@ def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str
             steps,
             100 * success,
             yerr=100 * np.vstack([low, high]),
-            fmt=("o-", "s--", "^:")[int(seed) % 3],
+            fmt=_STYLES[int(seed) % len(_STYLES)],
             color=colors.get(algorithm, "k"),
             capsize=3,
             label=f"{algorithm} seed {int(seed)}",
@@ -240,7 +244,7 @@ def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str
         ax.plot(
             [r["env_steps"] for r in records],
             [100 * r["eval_success_rate"] for r in records],
-            ("o-", "s--", "^:")[seed % 3],
+            _STYLES[seed % len(_STYLES)],
             color=colors["dreamerv2"],
             alpha=0.35,
             ms=3,
@@ -251,9 +255,9 @@ def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str
     ax.set_xlabel("env steps")
     ax.set_ylabel("success on held-out seeds [%] (95 % Wilson)")
     ax.set_ylim(-3, 103)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the curves
     fig.tight_layout()
-    fig.savefig(png, dpi=90)
+    fig.savefig(png, dpi=90, bbox_inches="tight")
     plt.close(fig)
 
 
