@@ -13,8 +13,6 @@ Feature = concat(h, z).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -53,18 +51,16 @@ class LayerNormGRUCell(nn.Module):
         x: torch.Tensor,
         h: torch.Tensor,
         h_input: torch.Tensor | None = None,
-        linear: Callable[[torch.Tensor], torch.Tensor] | None = None,
     ) -> torch.Tensor:
         """``h'`` from input ``x`` and state ``h``; ``h_input``, if given, is h already in x's
-        dtype (a cast shared with h's other readers); ``linear``, if given, computes
-        ``self.linear`` (a :class:`ScanLinear` of its weights in a scan)."""
+        dtype (a cast shared with h's other readers). The posterior scan runs the same
+        operations in ``networks/posterior_scan.py``."""
         # Under bfloat16 autocast the product runs in bfloat16 and the norm and the gates in
         # float32, so h stays float32 (in float32 both casts are no-ops).
         h_input = h.to(x.dtype) if h_input is None else h_input
         norm = self.norm
-        linear = self.linear if linear is None else linear
         parts = F.layer_norm(
-            linear(torch.cat([x, h_input], dim=-1)).float(),
+            self.linear(torch.cat([x, h_input], dim=-1)).float(),
             norm.normalized_shape,
             norm.weight,
             norm.bias + self.norm_shift,
