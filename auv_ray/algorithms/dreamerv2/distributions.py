@@ -96,13 +96,13 @@ def sample_index(probs: torch.Tensor, generator: torch.Generator | None) -> torc
 
 def one_hot(index: torch.Tensor, shape: torch.Size, dtype: torch.dtype) -> torch.Tensor:
     """One-hot vectors of ``shape`` ``[..., classes]`` in ``dtype``, with the 1 at ``index``."""
-    if index.numel() * shape[-1] < _LARGE_SAMPLE:
+    size, classes = index.numel() * shape[-1], shape[-1]
+    if size < _LARGE_SAMPLE:
         return torch.zeros(shape, dtype=dtype, device=index.device).scatter_(
             -1, index.unsqueeze(-1), 1.0
         )
     # A 1 at each row's flat offset plus its index: one fill of a flat buffer, about a third
     # of the time of a scatter along the last axis (a sixth in bfloat16).
-    size, classes = index.numel() * shape[-1], shape[-1]
     flat_index = index.flatten() + torch.arange(0, size, classes, device=index.device)
     flat = torch.zeros(size, dtype=dtype, device=index.device)
     return flat.index_fill_(0, flat_index, 1.0).view(shape)

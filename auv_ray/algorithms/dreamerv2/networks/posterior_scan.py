@@ -74,10 +74,9 @@ def posterior_scan(
     if torch.is_grad_enabled() and any(t.requires_grad for t in tensors):
         return _PosteriorScanFn.apply(shape, keep_B_L, resets, generator, *tensors)
     with torch.no_grad():
-        outputs, _ = _steps(
+        return _steps(
             weights, shape, action_in_B_L, embed_in_B_L, keep_B_L, resets, h0_B, z0_B, generator
         )
-    return outputs
 
 
 class _Saved(NamedTuple):
@@ -102,7 +101,7 @@ def _steps(
     weights, shape, action_in_B_L, embed_in_B_L, keep_B_L, resets, h, z, generator, saved=None
 ):
     """The L steps; returns the outputs, and appends each step's :class:`_Saved` to ``saved``
-    when it is a list."""
+    when it is a list (the backward's)."""
     deter = shape.deter
     latent = (shape.stoch, shape.classes)
     norm_size = (3 * deter,)
@@ -135,7 +134,7 @@ def _steps(
         hs.append(h)
         zs.append(z)
         logits_L.append(logits)
-    return (torch.stack(hs, 1), torch.stack(zs, 1), torch.stack(logits_L, 1)), saved
+    return torch.stack(hs, 1), torch.stack(zs, 1), torch.stack(logits_L, 1)
 
 
 def _rows(steps: list[torch.Tensor]) -> torch.Tensor:
@@ -151,11 +150,20 @@ class _PosteriorScanFn(torch.autograd.Function):
     def forward(ctx, shape, keep_B_L, resets, generator, *tensors):
         weights = ScanWeights(*tensors[:8])
         action_in_B_L, embed_in_B_L, h0_B, z0_B = tensors[8:]
-        outputs, saved = _steps(
-            weights, shape, action_in_B_L, embed_in_B_L, keep_B_L, resets, h0_B, z0_B, generator, []
+        ctx.steps = []
+        outputs = _steps(
+            weights,
+            shape,
+            action_in_B_L,
+            embed_in_B_L,
+            keep_B_L,
+            resets,
+            h0_B,
+            z0_B,
+            generator,
+            ctx.steps,
         )
         ctx.shape, ctx.resets, ctx.keep = shape, resets, keep_B_L.unbind(1)
-        ctx.steps = saved
         ctx.save_for_backward(*weights, outputs[0])
         return outputs
 
