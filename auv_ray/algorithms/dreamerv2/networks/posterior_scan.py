@@ -52,6 +52,10 @@ class ScanWeights(NamedTuple):
     obs_dist_bias: torch.Tensor  # [stoch·classes]
 
 
+#: The scan's tensor inputs start with the weights, in :class:`ScanWeights` order.
+_WEIGHTS = len(ScanWeights._fields)
+
+
 def posterior_scan(
     weights: ScanWeights,
     shape: ScanShape,
@@ -148,8 +152,8 @@ class _PosteriorScanFn(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, shape, keep_B_L, resets, generator, *tensors):
-        weights = ScanWeights(*tensors[:8])
-        action_in_B_L, embed_in_B_L, h0_B, z0_B = tensors[8:]
+        weights = ScanWeights(*tensors[:_WEIGHTS])
+        action_in_B_L, embed_in_B_L, h0_B, z0_B = tensors[_WEIGHTS:]
         ctx.steps = []
         outputs = _steps(
             weights,
@@ -235,34 +239,33 @@ class _StepGrads(NamedTuple):
 
 
 def _input_grads(need, steps, h_B_L, g: _StepGrads, dh, dz) -> list[torch.Tensor | None]:
-    """The gradients of the scan's tensor inputs (``need``: which ones), each weight's as one
-    product over all B·L rows."""
+    """The gradients of the scan's tensor inputs, in :func:`posterior_scan`'s order (``need``:
+    which ones), each weight's as one product over all B·L rows."""
 
     def saved_rows(name: str) -> torch.Tensor:
         return _rows([getattr(s, name) for s in steps])
 
+    def normed() -> torch.Tensor:
+        return (saved_rows("lin") - saved_rows("mean")) * saved_rows("rstd")
+
+    need_weight = ScanWeights(*need[:_WEIGHTS])
+    need_action_in, need_embed_in, need_h0, need_z0 = need[_WEIGHTS:]
     d_logits, d_pre_o, d_parts, d_lin, d_pre_x = g
     lead = h_B_L.shape[:2]
-    grads = [None] * 12
-    if need[0]:
-        grads[0] = d_pre_x.t().mm(saved_rows("z_in"))
-    if need[1]:
-        grads[1] = d_lin.t().mm(saved_rows("x_h"))
-    if need[2]:
-        grads[2] = d_lin.sum(0)
-    if need[3]:
-        normed = (saved_rows("lin") - saved_rows("mean")) * saved_rows("rstd")
-        grads[3] = (d_parts * normed).sum(0)
-    if need[4]:
-        grads[4] = d_parts.sum(0)
-    if need[5]:
-        grads[5] = d_pre_o.t().mm(h_B_L.flatten(0, 1))
-    if need[6]:
-        grads[6] = d_logits.t().mm(saved_rows("o"))
-    if need[7]:
-        grads[7] = d_logits.sum(0)
-    grads[8] = d_pre_x.unflatten(0, lead) if need[8] else None
-    grads[9] = d_pre_o.unflatten(0, lead) if need[9] else None
-    grads[10] = dh if need[10] else None
-    grads[11] = dz if need[11] else None
-    return grads
+    weights = ScanWeights(
+        img_z=d_pre_x.t().mm(saved_rows("z_in")) if need_weight.img_z else None,
+        gru=d_lin.t().mm(saved_rows("x_h")) if need_weight.gru else None,
+        gru_bias=d_lin.sum(0) if need_weight.gru_bias else None,
+        norm_weight=(d_parts * normed()).sum(0) if need_weight.norm_weight else None,
+        norm_shift=d_parts.sum(0) if need_weight.norm_shift else None,
+        obs_h=d_pre_o.t().mm(h_B_L.flatten(0, 1)) if need_weight.obs_h else None,
+        obs_dist=d_logits.t().mm(saved_rows("o")) if need_weight.obs_dist else None,
+        obs_dist_bias=d_logits.sum(0) if need_weight.obs_dist_bias else None,
+    )
+    return [
+        *weights,
+        d_pre_x.unflatten(0, lead) if need_action_in else None,
+        d_pre_o.unflatten(0, lead) if need_embed_in else None,
+        dh if need_h0 else None,
+        dz if need_z0 else None,
+    ]
