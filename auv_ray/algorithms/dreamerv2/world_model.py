@@ -211,7 +211,8 @@ class WorldModel(nn.Module):
             ``actions`` ``[N, H+1, A]`` (actions[:, 0] = 0, actions[:, t+1] sampled at s_t),
             ``policy_params`` ``[N, H, P]`` (policy at s_0..s_{H−1}). Under autocast, ``h``,
             ``z`` and ``features`` are in the autocast dtype (the dtype every product reads them
-            in); the GRU still carries h in float32 from step to step.
+            in); the GRU still carries h in float32 from step to step. ``features`` (and so
+            ``h`` and ``z``) is a view of time-major storage ``[H+1, N, F]``.
         """
         if horizon < 1:
             raise ValueError(f"imagination horizon must be >= 1, got {horizon}")
@@ -231,7 +232,9 @@ class WorldModel(nn.Module):
                 features.append(self.rssm.features(state["h_input"], state["z"]))
                 actions.append(action)
                 params.append(policy_params)
-        features_N_H1 = torch.stack(features, dim=1)
+        # Stored time-major (each step's rows contiguous, as are the first H steps' together);
+        # the heads read it in that order (``heads._row_matrix``).
+        features_N_H1 = torch.stack(features, dim=0).transpose(0, 1)
         actions = [torch.zeros_like(actions[0])] + actions
         return {
             "h": features_N_H1[..., : self.rssm.deter],

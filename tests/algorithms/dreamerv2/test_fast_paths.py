@@ -9,7 +9,7 @@ import torch.nn.functional as F
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
-from auv_ray.algorithms.dreamerv2.networks.heads import ScalarHead, scalar_heads
+from auv_ray.algorithms.dreamerv2.networks.heads import ScalarHead, _row_matrix, scalar_heads
 
 from ._model_inputs import BOX_ACTIONS, VECTOR_SPACE
 
@@ -52,6 +52,27 @@ def test_fused_heads_on_a_strided_view_and_with_frozen_heads():
     assert all(p.grad is None for p in heads[1].parameters())
     assert all(p.grad is not None for p in heads[0].parameters())
     assert base.grad[:, 0].abs().sum() == 0 and base.grad[:, 1:].abs().sum() > 0
+
+
+def test_heads_read_time_major_features_in_memory_order_without_a_copy():
+    heads = _heads(2, 2)
+    stored_T_N = torch.randn(4, 5, 12, requires_grad=True)
+    features_N_T = stored_T_N.transpose(0, 1)  # as the imagined trajectory is stored
+    block_N_T = features_N_T[:, :-1]  # its first T − 1 steps, as the critic reads them
+    matrix, unflatten = _row_matrix(block_N_T)
+    assert matrix.data_ptr() == stored_T_N.data_ptr()
+    assert matrix.shape == (15, 12)
+    torch.testing.assert_close(unflatten(matrix), block_N_T)
+    contiguous_N_T = features_N_T.detach().contiguous().requires_grad_(True)
+    for view, plain in ((features_N_T, contiguous_N_T), (block_N_T, contiguous_N_T[:, :-1])):
+        got = [*scalar_heads(heads, view), heads[0](view)]
+        want = [*scalar_heads(heads, plain), heads[0](plain)]
+        for out, ref in zip(got, want, strict=True):
+            assert out.shape == view.shape[:2]
+            torch.testing.assert_close(out, ref, rtol=1e-5, atol=1e-6)
+        grad_view = torch.autograd.grad(sum(out.sum() for out in got), stored_T_N)[0]
+        grad_plain = torch.autograd.grad(sum(out.sum() for out in want), contiguous_N_T)[0]
+        torch.testing.assert_close(grad_view.transpose(0, 1), grad_plain, rtol=1e-5, atol=1e-6)
 
 
 def test_straight_through_one_hot_is_exact_and_passes_the_probability_gradient():

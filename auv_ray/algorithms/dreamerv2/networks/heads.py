@@ -35,11 +35,29 @@ class ScalarHead(nn.Module):
 
 
 def _rows(net: nn.Module, x: torch.Tensor) -> torch.Tensor:
-    """``net`` applied to ``x`` ``[..., D]`` as one contiguous ``[rows, D]`` matrix (a linear layer
-    on a strided 3-D view would otherwise fall back to a batched product per row)."""
+    """``net`` applied to ``x`` ``[..., D]`` as one ``[rows, D]`` matrix (a linear layer on a
+    strided 3-D view would otherwise fall back to a batched product per row)."""
+    matrix, unflatten = _row_matrix(x)
+    return unflatten(net(matrix))
+
+
+def _row_matrix(x: torch.Tensor):
+    """``x`` ``[..., D]`` as a ``[rows, D]`` matrix, and the function that shapes a per-row
+    output ``[rows, ...]`` back to ``x``'s leading axes.
+
+    A 3-D ``x`` stored time-major (``[N, T, D]`` as the transpose of a contiguous ``[T, N, D]``,
+    as the imagined trajectory is, or a block of its steps) is read in its memory order, without
+    a copy; any other ``x`` is reshaped (a copy only where it is not contiguous).
+    """
+    if x.dim() == 3 and not x.is_contiguous() and x.transpose(0, 1).is_contiguous():
+        n, t = x.shape[:2]
+
+        def unflatten_time_major(out: torch.Tensor) -> torch.Tensor:
+            return out.reshape(t, n, *out.shape[1:]).transpose(0, 1)
+
+        return x.transpose(0, 1).reshape(-1, x.shape[-1]), unflatten_time_major
     lead = x.shape[:-1]
-    out = net(x.reshape(-1, x.shape[-1]))
-    return out.reshape(*lead, out.shape[-1])
+    return x.reshape(-1, x.shape[-1]), lambda out: out.reshape(*lead, *out.shape[1:])
 
 
 def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[torch.Tensor]:
@@ -52,15 +70,14 @@ def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[to
     if len(heads) < 2 or any(len(head.net.net) < 3 for head in heads):
         return [head(features) for head in heads]
     with record_function("dreamer/heads"):
-        lead = features.shape[:-1]
-        x = features.reshape(-1, features.shape[-1])
+        x, unflatten = _row_matrix(features)
         weight = torch.cat([layer.weight for layer in firsts])
         bias = torch.cat([layer.bias for layer in firsts])
         # In place on the product, as the MLP's ELUs: no second buffer of rows × all heads' units.
         hidden = F.elu(F.linear(x, weight, bias), inplace=True)
         hidden = hidden.split([f.out_features for f in firsts], -1)
         return [
-            head.net.net[2:](part).reshape(lead).float()
+            unflatten(head.net.net[2:](part)).squeeze(-1).float()
             for head, part in zip(heads, hidden, strict=True)
         ]
 
