@@ -5,7 +5,9 @@ writes per arm-seed (columns ``env_steps``, ``wall_s``, ``eval_episodes``, ``eva
 ``eval_return_mean``), one file per seed. The table gives, per group, seed and requested env
 step, the success with its 95 % Wilson interval over that evaluation's episodes, the mean return
 and the wall-clock minutes to get there; the figure plots success and return against env steps
-and against wall-clock minutes.
+and against wall-clock minutes. A second table pools each group's seeds at every requested env
+step that all of them reached: the successes over all their episodes, with the Wilson interval of
+the pooled count.
 
 Usage::
 
@@ -73,6 +75,56 @@ def table_rows(groups: Groups, at: list[int]) -> list[dict]:
     return rows
 
 
+def pooled_rows(rows: list[dict], groups: Groups) -> list[dict]:
+    """Per group and env step that every one of the group's curves reached: the pooled successes
+    over all their evaluation episodes, its Wilson interval and the episode-weighted mean return."""
+    pooled = []
+    for label, curves in groups.items():
+        steps = sorted({r["env_steps"] for r in rows if r["group"] == label})
+        for step in steps:
+            at_step = [r for r in rows if r["group"] == label and r["env_steps"] == step]
+            if len(at_step) < len(curves):
+                continue
+            episodes = sum(r["episodes"] for r in at_step)
+            successes = sum(round(r["success"] * r["episodes"]) for r in at_step)
+            interval = wilson_interval(successes, episodes)
+            pooled.append(
+                {
+                    "group": label,
+                    "env_steps": step,
+                    "seeds": len(at_step),
+                    "episodes": episodes,
+                    "success": successes / episodes,
+                    "success_ci_low": interval.ci_low,
+                    "success_ci_high": interval.ci_high,
+                    "return_mean": sum(r["return_mean"] * r["episodes"] for r in at_step)
+                    / episodes,
+                }
+            )
+    return pooled
+
+
+def pooled_markdown(pooled: list[dict]) -> str:
+    lines = [
+        "| group | env steps | seeds | pooled success [95 % CI] | return |",
+        "|---|---|---|---|---|",
+    ]
+    for r in pooled:
+        lines.append(
+            f"| {r['group']} | {r['env_steps']:,} | {r['seeds']} | {r['success']:.1%} "
+            f"[{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}] ({r['episodes']} ep.) | "
+            f"{r['return_mean']:+.0f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["group"])
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def markdown(rows: list[dict]) -> str:
     lines = [
         "| group | curve | env steps | success [95 % CI] | return | wall [min] |",
@@ -131,11 +183,10 @@ def main() -> None:
         parser.error("--group labels must be distinct")
     args.out.mkdir(parents=True, exist_ok=True)
     rows = table_rows(groups, args.at)
-    with (args.out / "comparison.csv").open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["group"])
-        writer.writeheader()
-        writer.writerows(rows)
-    text = markdown(rows)
+    pooled = pooled_rows(rows, groups)
+    _write_csv(args.out / "comparison.csv", rows)
+    _write_csv(args.out / "pooled.csv", pooled)
+    text = markdown(rows) + "\nPooled over each group's seeds:\n\n" + pooled_markdown(pooled)
     (args.out / "comparison.md").write_text(text)
     plot(groups, args.out / "curves.png", args.until, args.title)
     print(text)
