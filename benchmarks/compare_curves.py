@@ -105,16 +105,26 @@ def pooled_rows(rows: list[dict], groups: Groups) -> list[dict]:
 
 
 def pooled_markdown(pooled: list[dict]) -> str:
-    lines = [
-        "| group | env steps | seeds | pooled success [95 % CI] | return |",
-        "|---|---|---|---|---|",
+    header = ["group", "env steps", "seeds", "pooled success [95 % CI]", "return"]
+    body = [
+        [r["group"], f"{r['env_steps']:,}", str(r["seeds"]), _success_cell(r, 1)]
+        + [f"{r['return_mean']:+.0f}"]
+        for r in pooled
     ]
-    for r in pooled:
-        lines.append(
-            f"| {r['group']} | {r['env_steps']:,} | {r['seeds']} | {r['success']:.1%} "
-            f"[{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}] ({r['episodes']} ep.) | "
-            f"{r['return_mean']:+.0f} |"
-        )
+    return _markdown_table(header, body)
+
+
+def _success_cell(row: dict, decimals: int) -> str:
+    """``77.0% [71%, 82%] (200 ep.)``: the success rate, its 95 % interval, the episodes."""
+    return (
+        f"{row['success']:.{decimals}%} [{row['success_ci_low']:.0%}, "
+        f"{row['success_ci_high']:.0%}] ({row['episodes']} ep.)"
+    )
+
+
+def _markdown_table(header: list[str], body: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cells) + " |" for cells in body]
     return "\n".join(lines) + "\n"
 
 
@@ -126,17 +136,13 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = [
-        "| group | curve | env steps | success [95 % CI] | return | wall [min] |",
-        "|---|---|---|---|---|---|",
+    header = ["group", "curve", "env steps", "success [95 % CI]", "return", "wall [min]"]
+    body = [
+        [r["group"], r["curve"], f"{r['env_steps']:,}", _success_cell(r, 0)]
+        + [f"{r['return_mean']:+.0f}", f"{r['wall_min']:.1f}"]
+        for r in rows
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['group']} | {r['curve']} | {r['env_steps']:,} | {r['success']:.0%} "
-            f"[{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}] ({r['episodes']} ep.) | "
-            f"{r['return_mean']:+.0f} | {r['wall_min']:.1f} |"
-        )
-    return "\n".join(lines) + "\n"
+    return _markdown_table(header, body)
 
 
 def plot(groups: Groups, png: Path, until: int | None, title: str | None) -> None:
