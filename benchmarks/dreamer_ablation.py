@@ -74,6 +74,16 @@ TASKS = {
         "auv_ray/MovingObstacles-v0",
         {"observation": {"image": False, "lidar": False, "vector": True}},
     ),
+    # The thesis configuration: the 64x64 RGB ego image + the 7 dense features.
+    "moving_obstacles_image": Task(
+        "auv_ray/MovingObstacles-v0",
+        {"observation": {"image": True, "lidar": False, "vector": False}},
+    ),
+    # Thesis §7.2.1: the full rangefinder (closeness and two velocities per ray, 3 x 256) + dense.
+    "moving_obstacles_lidar": Task(
+        "auv_ray/MovingObstacles-v0",
+        {"observation": {"image": False, "lidar": True, "vector": False}},
+    ),
 }
 EVAL_SEED = 500_000  # evaluation episode i uses seed EVAL_SEED + i
 HEADING_FEATURE = 4  # dense index of the heading error to the look-ahead point, scaled by 1/π
@@ -172,6 +182,19 @@ ARMS = (
         "retnorm-entropy1e-2-bf16",
         "retnorm-entropy1e-2 with bfloat16 mixed precision (matrix products in bfloat16)",
         {"return_normalization": True, "actor_entropy": 1e-2, "precision": "bfloat16"},
+    ),
+    _probe(
+        "retnorm-entropy1e-2-bf16-kl0.1",
+        "retnorm-entropy1e-2-bf16 with KL scale 0.1 (official Atari) instead of 1.0 (DMC): a "
+        "small, low-contrast obstacle is worth a few nats of reconstruction, about what encoding "
+        "it costs at scale 1.0",
+        {
+            "return_normalization": True,
+            "actor_entropy": 1e-2,
+            "precision": "bfloat16",
+            "kl_scale": 0.1,
+            "replay_capacity": 200_000,  # 2.5 GB of image rows, not the default 12.3 GB
+        },
     ),
     _probe(
         "retnorm-both",
