@@ -8,10 +8,16 @@ under ``--out`` (default ``outputs/imagine``):
 - ``episode_K/strip.png``: rows truth / prediction / |error| at a readable subset of steps;
 - ``episode_K/truth_vs_prediction.gif``: the two side by side, step by step;
 - ``episode_K/dense.png``: each dense feature, truth against prediction;
-- ``episode_K/errors.csv``: per step ``image_mse`` and ``dense_mse``, and the same for the forecast
-  "nothing changes after the context" as a yardstick (``context + horizon`` rows);
+- ``episode_K/rangefinder.png`` (models that see the rangefinder: its rays or the flat vector's
+  sectors): the measured and the predicted distances around the vessel, truth beside prediction;
+- ``episode_K/errors.csv``: per step the image, dense and rangefinder errors with their yardsticks
+  "nothing changes after the context" and "nothing there" (``context + horizon`` rows);
 
-and across episodes ``error_vs_horizon.csv``, ``error_vs_horizon.png`` and ``summary.md``.
+and across episodes ``error_vs_horizon.csv`` / ``.png``, for image models ``classes_vs_horizon.csv``
+/ ``.png`` (recall and precision of the path, static and vessel obstacles, see
+``auv_ray.interpret.image_metrics``), and ``summary.md`` with both tables. The context steps are
+the posterior's reconstructions, so a reader sees whether a model cannot *see* or cannot
+*predict*.
 Time alignment: observation ``t`` is what the agent saw before its action ``a_t``; the model
 receives ``a_{t-1}`` with observation ``t`` (zero at the episode start), so the imagined step
 ``C + k`` is driven by ``a_{C+k-1}``. Episode ``K`` is reset with seed ``S + K``.
@@ -32,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_ray.interpret import imagination
+from auv_ray.interpret import image_metrics, imagination
 
 logger = logging.getLogger(__name__)
 
@@ -77,10 +83,32 @@ def load_world_model(module_path: Path):
 
 @dataclass
 class EpisodeWindow:
-    """The real steps of one episode window: observations [T, ...] and actions taken [T, A]."""
+    """The real steps of one episode window: observations [T, ...] (a dict, or a flat vector
+    [T, D]), the actions taken [T, A] and, for image observations, the env's obstacle label maps
+    and nothing-there frames of the same steps."""
 
-    obs: dict[str, np.ndarray]
+    obs: dict[str, np.ndarray] | np.ndarray
     actions: np.ndarray
+    labels: np.ndarray | None = None
+    empty_images: np.ndarray | None = None
+
+
+class _ImageExtras:
+    """Per step of an image env: which obstacle each pixel shows, and the nothing-there frame."""
+
+    def __init__(self, env):
+        from auv_ray.envs.auv_env import IMAGE_SIZE_PX, IMAGE_TRAIL_S, IMAGE_VIEW_M
+        from auv_ray.envs.image import EgoImageRenderer
+
+        self._env = env.unwrapped
+        self._labels = EgoImageRenderer(IMAGE_SIZE_PX, IMAGE_VIEW_M, IMAGE_TRAIL_S)
+        self._empty = EgoImageRenderer(IMAGE_SIZE_PX, IMAGE_VIEW_M, IMAGE_TRAIL_S)
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        from auv_ray.envs.image import nothing_there_scene
+
+        scene = self._env.scene
+        return self._labels.obstacle_labels(scene), self._empty.render(nothing_there_scene(scene))
 
 
 def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
@@ -88,29 +116,41 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
     import torch
 
     obs, _ = env.reset(seed=seed)
-    if not isinstance(obs, dict):
-        raise CheckpointError(
-            "imagine pictures Dict observations (image and dense); "
-            f"the env gives {type(obs).__name__}"
-        )
+    extras = _ImageExtras(env) if isinstance(obs, dict) and "image" in obs else None
     state = model.initial_state(1)
     is_first = torch.ones(1)
-    observations: list[dict[str, np.ndarray]] = []
-    actions: list[np.ndarray] = []
+    observations, actions, labels, empty_images = [], [], [], []
     for _ in range(n_steps):
-        observations.append({k: np.asarray(v) for k, v in obs.items()})
-        obs_tensor = {k: torch.as_tensor(np.asarray(v)).unsqueeze(0) for k, v in obs.items()}
-        action, state = model.act(obs_tensor, state, is_first, explore=False)
+        observations.append(obs)
+        if extras is not None:
+            label_map, empty = extras()
+            labels.append(label_map)
+            empty_images.append(empty)
+        action, state = model.act(_batch_of_one(obs), state, is_first, explore=False)
         is_first = torch.zeros(1)
         action_np = action[0].numpy()
         actions.append(action_np)
         obs, _, terminated, truncated, _ = env.step(action_np)
         if terminated or truncated:
             break
+    if isinstance(observations[0], dict):
+        stacked = {k: np.stack([np.asarray(o[k]) for o in observations]) for k in observations[0]}
+    else:
+        stacked = np.stack([np.asarray(o) for o in observations])
     return EpisodeWindow(
-        obs={k: np.stack([o[k] for o in observations]) for k in observations[0]},
+        obs=stacked,
         actions=np.stack(actions),
+        labels=np.stack(labels) if labels else None,
+        empty_images=np.stack(empty_images) if empty_images else None,
     )
+
+
+def _batch_of_one(obs):
+    import torch
+
+    if isinstance(obs, dict):
+        return {k: torch.as_tensor(np.asarray(v)).unsqueeze(0) for k, v in obs.items()}
+    return torch.as_tensor(np.asarray(obs)).unsqueeze(0)
 
 
 def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.ndarray]:
@@ -120,7 +160,10 @@ def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.n
     n_steps = len(window.actions)
     prev_actions_T = np.zeros_like(window.actions)
     prev_actions_T[1:] = window.actions[:-1]
-    context_obs = {k: torch.as_tensor(v[:context]).unsqueeze(0) for k, v in window.obs.items()}
+    if isinstance(window.obs, dict):
+        context_obs = {k: torch.as_tensor(v[:context]).unsqueeze(0) for k, v in window.obs.items()}
+    else:
+        context_obs = torch.as_tensor(window.obs[:context]).unsqueeze(0)
     is_first = torch.zeros(1, context)
     is_first[0, 0] = 1.0
     out = model.imagine_future(
@@ -129,7 +172,47 @@ def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.n
         is_first,
         torch.as_tensor(prev_actions_T[context:n_steps]).unsqueeze(0),
     )
-    return {k: v[0].detach().cpu().numpy() for k, v in out.items()}
+    return {k: v[0].detach().cpu().float().numpy() for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class Modalities:
+    """One window's observations or predictions split by what they show: image ``[T, H, W, 3]``
+    uint8, dense ``[T, D]`` and rangefinder closeness ``[T, rays or sectors]``, each or None."""
+
+    image: np.ndarray | None
+    dense: np.ndarray | None
+    ranges: np.ndarray | None
+
+
+def split_modalities(values, n_dense: int) -> Modalities:
+    """Observations (a dict, or the flat vector: dense, then closeness, radial and lateral
+    speed per sector) or the world model's decoded predictions of them."""
+    if isinstance(values, dict) and "obs" in values and "dense" not in values:
+        values = values["obs"]  # a flat observation's prediction, under the model's single key
+    if not isinstance(values, dict):
+        flat = np.asarray(values)
+        n_sectors = (flat.shape[-1] - n_dense) // 3
+        return Modalities(None, flat[..., :n_dense], flat[..., n_dense : n_dense + n_sectors])
+    image = values.get("image")
+    lidar = values.get("lidar")
+    return Modalities(
+        None if image is None else np.asarray(image).astype(np.uint8),
+        values.get("dense"),
+        None if lidar is None else np.asarray(lidar)[:, 0],
+    )
+
+
+def range_angles(env, n_values: int) -> np.ndarray:
+    """Body angle [rad] of each rangefinder value: the rays', or each sector's mean ray angle."""
+    from auv_ray.envs.lidar import sector_of_ray
+
+    rangefinder = env.unwrapped.rangefinder
+    angles = rangefinder.ray_angles_body_rad
+    if n_values == rangefinder.n_rays:
+        return np.asarray(angles)
+    sector = sector_of_ray(rangefinder.n_rays, n_values)
+    return np.array([angles[sector == k].mean() for k in range(n_values)])
 
 
 def write_episode(
@@ -137,24 +220,53 @@ def write_episode(
     window: EpisodeWindow,
     predicted: dict[str, np.ndarray],
     context: int,
-    dense_names,
-) -> dict[str, np.ndarray]:
-    """All per-episode pictures and the error CSV; returns the per-step errors."""
+    env,
+    with_pictures: bool = True,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+    """The per-episode error CSV and, ``with_pictures``, the pictures; returns the per-step errors
+    and, for image models, the per-class pixel counts."""
+    from auv_ray.envs.image import IMAGE_COLOURS_BY_NAME
+    from auv_ray.envs.navigation import DENSE_FEATURE_NAMES, N_DENSE
+
     out_dir.mkdir(parents=True, exist_ok=True)
-    true_images = window.obs.get("image")
-    pred_images = predicted.get("image")
-    true_dense = window.obs.get("dense")
-    pred_dense = predicted.get("dense")
-    errors = imagination.per_step_errors(true_images, pred_images, true_dense, pred_dense, context)
+    truth, pred = split_modalities(window.obs, N_DENSE), split_modalities(predicted, N_DENSE)
+    errors = imagination.per_step_errors(
+        truth.image,
+        pred.image,
+        truth.dense,
+        pred.dense,
+        context,
+        empty_images_T=window.empty_images,
+        true_ranges_T=truth.ranges,
+        pred_ranges_T=pred.ranges,
+    )
     imagination.write_errors_csv(errors, context, out_dir / "errors.csv")
-    if true_images is not None and pred_images is not None:
-        imagination.image_strip(true_images, pred_images, context, out_dir / "strip.png")
-        imagination.truth_vs_prediction_gif(
-            true_images, pred_images, context, out_dir / "truth_vs_prediction.gif"
+    counts = None
+    if truth.image is not None and pred.image is not None:
+        counts = image_metrics.class_counts(
+            truth.image, pred.image, IMAGE_COLOURS_BY_NAME, window.labels, context
         )
-    if true_dense is not None and pred_dense is not None:
-        imagination.dense_plot(true_dense, pred_dense, context, dense_names, out_dir / "dense.png")
-    return errors
+    if not with_pictures:
+        return errors, counts
+    if truth.image is not None and pred.image is not None:
+        imagination.image_strip(truth.image, pred.image, context, out_dir / "strip.png")
+        imagination.truth_vs_prediction_gif(
+            truth.image, pred.image, context, out_dir / "truth_vs_prediction.gif"
+        )
+    if truth.dense is not None and pred.dense is not None:
+        imagination.dense_plot(
+            truth.dense, pred.dense, context, DENSE_FEATURE_NAMES, out_dir / "dense.png"
+        )
+    if truth.ranges is not None and pred.ranges is not None:
+        imagination.rangefinder_plot(
+            truth.ranges,
+            pred.ranges,
+            range_angles(env, truth.ranges.shape[1]),
+            env.unwrapped.rangefinder.range_m,
+            context,
+            out_dir / "rangefinder.png",
+        )
+    return errors, counts
 
 
 def run(
@@ -163,41 +275,33 @@ def run(
     seed: int = 0,
     context: int = 5,
     horizon: int = 45,
-    episodes: int = 3,
+    episodes: int = 20,
     out_dir: str | Path = "outputs/imagine",
+    pictures: int = 3,
 ) -> dict[str, Any]:
-    """The whole tool as a function; returns the horizon summary it writes."""
-    if context < 1 or horizon < 1 or episodes < 1:
+    """The whole tool as a function; returns the horizon summary it writes.
+
+    Every episode adds to the numbers; the first ``pictures`` of them also get their pictures.
+    """
+    if context < 1 or horizon < 1 or episodes < 1 or pictures < 0:
         raise ValueError(
-            f"context, horizon and episodes must be >= 1, got {context}, {horizon}, {episodes}"
+            "context, horizon and episodes must be >= 1 and pictures >= 0, got "
+            f"{context}, {horizon}, {episodes}, {pictures}"
         )
-    from auv_ray.envs.navigation import DENSE_FEATURE_NAMES
     from auv_ray.experiments.environments import make_experiment_env
     from auv_ray.experiments.threads import limit_torch_threads
 
     limit_torch_threads()
     checkpoint = dreamer_checkpoint(checkpoint_path)
     model = load_world_model(checkpoint.module_path)
-    env_id = env_id or checkpoint.env_id
-    env = make_experiment_env(env_id, checkpoint.env_config, inject_faults=False)
+    env = make_experiment_env(
+        env_id or checkpoint.env_id, checkpoint.env_config, inject_faults=False
+    )
     out = Path(out_dir)
-    all_errors = []
     try:
-        for episode in range(episodes):
-            window = run_episode(env, model, seed + episode, context + horizon)
-            if len(window.actions) <= context:
-                logger.warning(
-                    "episode %d ended after %d steps, before imagination began; skipped",
-                    episode,
-                    len(window.actions),
-                )
-                continue
-            predicted = imagine_window(model, window, context)
-            all_errors.append(
-                write_episode(
-                    out / f"episode_{episode}", window, predicted, context, DENSE_FEATURE_NAMES
-                )
-            )
+        all_errors, all_counts = _imagine_episodes(
+            env, model, range(seed, seed + episodes), context, horizon, out, pictures
+        )
     finally:
         env.close()
     if not all_errors:
@@ -207,10 +311,43 @@ def run(
     summary = imagination.horizon_summary(all_errors, context)
     imagination.write_summary_csv(summary, out / "error_vs_horizon.csv")
     imagination.plot_summary(summary, context, out / "error_vs_horizon.png")
+    classes = None
+    if all_counts:
+        classes = imagination.class_summary(all_counts, context)
+        imagination.write_class_csv(classes, context, out / "classes_vs_horizon.csv")
+        imagination.plot_class_summary(classes, context, out / "classes_vs_horizon.png")
     (out / "summary.md").write_text(
-        imagination.summary_markdown(summary, context, str(checkpoint.path))
+        imagination.summary_markdown(summary, context, str(checkpoint.path), classes)
     )
     return summary
+
+
+def _imagine_episodes(env, model, seeds, context, horizon, out: Path, pictures: int):
+    """Per-step errors and (image models) class counts of each episode that outlasts the
+    context; pictures for the first ``pictures`` episodes, errors.csv for every one."""
+    from tqdm import tqdm
+
+    all_errors, all_counts = [], []
+    progress = tqdm(seeds, desc="imagine", unit="episode", disable=not sys.stderr.isatty())
+    for episode, episode_seed in enumerate(progress):
+        window = run_episode(env, model, episode_seed, context + horizon)
+        if len(window.actions) <= context:
+            logger.warning(
+                "episode %d ended after %d steps, before imagination began; skipped",
+                episode,
+                len(window.actions),
+            )
+            continue
+        predicted = imagine_window(model, window, context)
+        errors, counts = write_episode(
+            out / f"episode_{episode}", window, predicted, context, env, episode < pictures
+        )
+        all_errors.append(errors)
+        if counts is not None:
+            all_counts.append(counts)
+            recall = image_metrics.rates(image_metrics.pooled_counts(all_counts))["path_recall"]
+            progress.set_postfix(path_recall=f"{np.nanmean(recall):.2f}")
+    return all_errors, all_counts
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -233,7 +370,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--context", type=int, default=5, help="real steps observed before imagining (thesis: 5)"
     )
     parser.add_argument("--horizon", type=int, default=45, help="imagined steps (thesis: 45)")
-    parser.add_argument("--episodes", type=int, default=3, help="episodes to picture")
+    parser.add_argument(
+        "--episodes", type=int, default=20, help="episodes whose errors and class rates count"
+    )
+    parser.add_argument(
+        "--pictures", type=int, default=3, help="of them, how many get strips, GIFs and plots"
+    )
     parser.add_argument("--out", default="outputs/imagine", help="output folder")
     return parser
 
@@ -249,6 +391,7 @@ def main(argv: list[str] | None = None) -> int:
             args.horizon,
             args.episodes,
             args.out,
+            args.pictures,
         )
     except (
         FileNotFoundError,

@@ -14,6 +14,8 @@ renderer and transformed the whole 10-point-per-metre path every step.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from auv_ray.envs._pygame import import_pygame, surface_to_array
@@ -25,14 +27,16 @@ TRAIL_RGB = (0, 115, 115)  # BLUE_GREEN
 STATIC_OBSTACLE_RGB = (240, 240, 240)  # EGG_WHITE
 VESSEL_OBSTACLE_RGB = (255, 0, 0)  # RED
 OWN_VESSEL_RGB = (250, 155, 40)  # ORANGE
-IMAGE_COLOURS = (
-    WATER_RGB,
-    PATH_RGB,
-    TRAIL_RGB,
-    STATIC_OBSTACLE_RGB,
-    VESSEL_OBSTACLE_RGB,
-    OWN_VESSEL_RGB,
-)
+#: Every colour the ego image uses, by what it shows (drawn in this order, later on top).
+IMAGE_COLOURS_BY_NAME = {
+    "water": WATER_RGB,
+    "path": PATH_RGB,
+    "trail": TRAIL_RGB,
+    "static_obstacle": STATIC_OBSTACLE_RGB,
+    "vessel_obstacle": VESSEL_OBSTACLE_RGB,
+    "own_vessel": OWN_VESSEL_RGB,
+}
+IMAGE_COLOURS = tuple(IMAGE_COLOURS_BY_NAME.values())
 
 # One thing to draw: ("lines" | "polygon" | "circle", colour, NED points [N, 2] [m], radius [px])
 _Piece = tuple[str, tuple[int, int, int], np.ndarray, float]
@@ -145,6 +149,36 @@ class EgoImageRenderer:
                 pygame.draw.circle(surface, colour, pixels[0], radius_px)
         return surface_to_array(pygame, surface)
 
+    def obstacle_labels(self, scene: Scene) -> np.ndarray:
+        """[size, size] int32 map of which obstacle each pixel of ``render(scene)`` shows.
+
+        0 where the image shows no obstacle, ``k + 1`` for static obstacle ``k`` and
+        ``n_static + m + 1`` for vessel ``m`` (indices into the scene's arrays). Drawn with the
+        same transform and primitives as the image, the own vessel on top, so a pixel has a
+        label exactly where the image has that obstacle's colour.
+        """
+        position = np.asarray(scene.position_m, dtype=float)
+        pieces = self._obstacle_pieces(scene, position)
+        labels = self._obstacle_indices(scene, position)
+        pieces.append(("polygon", (0, 0, 0), np.asarray(scene.own_hull_m, dtype=float), 0.0))
+        labels.append(0)
+        all_pixels = self._int_pixels(
+            np.concatenate([points for _, _, points, _ in pieces]), position, scene.heading_rad
+        )
+        pygame, surface = self._pygame, self._surface
+        surface.fill((0, 0, 0))
+        start = 0
+        for (kind, _, points, radius_px), label in zip(pieces, labels, strict=True):
+            pixels = all_pixels[start : start + points.shape[0]]
+            start += points.shape[0]
+            colour = (label & 0xFF, label >> 8, 0)
+            if kind == "polygon":
+                pygame.draw.polygon(surface, colour, pixels)
+            else:
+                pygame.draw.circle(surface, colour, pixels[0], radius_px)
+        rgb = surface_to_array(pygame, surface).astype(np.int32)
+        return rgb[..., 0] + (rgb[..., 1] << 8)
+
     def _path_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
         """The path's runs inside the view; its thinning is cached per path array."""
         # the path array is fixed for an episode (never modified in place): cache its thinning
@@ -168,25 +202,55 @@ class EgoImageRenderer:
         runs = polyline_runs_in_box(trail, position, self._half_box_m)
         return [("lines", TRAIL_RGB, run, 0.0) for run in runs]
 
-    def _obstacle_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
-        """Static circles and vessel hulls whose bounding boxes reach into the view."""
+    def _visible_obstacles(self, scene: Scene, position: np.ndarray):
+        """Indices of the static circles and of the vessel hulls whose bounding boxes reach into
+        the view."""
         half_box = self._half_box_m
-        pieces: list[_Piece] = []
         radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
-        if radii.size:
-            centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
-            visible = (np.abs(centers - position) <= half_box + radii[:, None]).all(axis=1)
-            for center, radius_m in zip(centers[visible], radii[visible].tolist(), strict=True):
-                radius_px = max(1.0, radius_m * self.px_per_m)
-                pieces.append(("circle", STATIC_OBSTACLE_RGB, center[None], radius_px))
+        centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
+        circles = np.flatnonzero((np.abs(centers - position) <= half_box + radii[:, None]).all(1))
         hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
+        vessels = np.zeros(0, dtype=np.int64)
         if hulls.shape[0]:
             lo, hi = hulls.min(axis=1) - position, hulls.max(axis=1) - position
-            visible = ((lo <= half_box) & (hi >= -half_box)).all(axis=1)
-            for hull_K_2 in hulls[visible]:
-                pieces.append(("polygon", VESSEL_OBSTACLE_RGB, hull_K_2, 0.0))
+            vessels = np.flatnonzero(((lo <= half_box) & (hi >= -half_box)).all(axis=1))
+        return circles, vessels
+
+    def _obstacle_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
+        """Static circles and vessel hulls that reach into the view, circles first."""
+        circles, vessels = self._visible_obstacles(scene, position)
+        centers = np.asarray(scene.circle_centers_m, dtype=float).reshape(-1, 2)
+        radii = np.asarray(scene.circle_radii_m, dtype=float).reshape(-1)
+        hulls = np.asarray(scene.vessel_hulls_m, dtype=float)
+        pieces: list[_Piece] = [
+            ("circle", STATIC_OBSTACLE_RGB, centers[i][None], max(1.0, radii[i] * self.px_per_m))
+            for i in circles.tolist()
+        ]
+        pieces += [("polygon", VESSEL_OBSTACLE_RGB, hulls[i], 0.0) for i in vessels.tolist()]
         return pieces
+
+    def _obstacle_indices(self, scene: Scene, position: np.ndarray) -> list[int]:
+        """The labels (see ``obstacle_labels``) of ``_obstacle_pieces``, in the same order."""
+        circles, vessels = self._visible_obstacles(scene, position)
+        n_circles = np.asarray(scene.circle_radii_m).size
+        return (circles + 1).tolist() + (vessels + n_circles + 1).tolist()
 
     def _int_pixels(self, points_N_2, position, heading) -> list:
         """Pixel coordinates floored to the containing pixel, as a list for pygame."""
         return np.floor(self.to_pixels(points_N_2, position, heading)).astype(np.int64).tolist()
+
+
+def nothing_there_scene(scene: Scene) -> Scene:
+    """``scene`` without the path and the obstacles: rendered, water, own trail and own vessel.
+
+    Its image is the yardstick of a world model that has learned only the background and the
+    own motion: a prediction must beat it on the pixels that matter.
+    """
+    return dataclasses.replace(
+        scene,
+        path_points_m=np.zeros((0, 2)),
+        circle_centers_m=np.zeros((0, 2)),
+        circle_radii_m=np.zeros(0),
+        vessel_hulls_m=np.zeros((0, 0, 2)),
+        vessel_velocities_mps=np.zeros((0, 2)),
+    )

@@ -90,11 +90,13 @@ def test_horizon_summary_averages_episodes_of_different_lengths(episode, tmp_pat
     assert len(list(csv.DictReader((tmp_path / "s.csv").open()))) == CONTEXT + HORIZON
     imagination.plot_summary(summary, CONTEXT, tmp_path / "s.png")
     text = imagination.summary_markdown(summary, CONTEXT, "ckpt")
-    assert (
-        "+45:" in text
-        and "context (reconstruction)" in text
-        and "holding the last context frame" in text
-    )
+    assert "| quantity | context (posterior) | +1 | +5 | +10 | +15 | +30 | +45 |" in text
+    row = next(line for line in text.splitlines() if line.startswith("| dense MSE, world model"))
+    cells = [cell.strip() for cell in row.strip("|").split("|")]
+    assert float(cells[1]) == pytest.approx(np.mean(summary["dense_mse_mean"][:CONTEXT]), rel=1e-3)
+    assert float(cells[-1]) == pytest.approx(summary["dense_mse_mean"][-1], rel=1e-3)
+    assert "context (reconstruction) error" in text and "holding the last context frame" in text
+    assert "nothing there" not in text  # no nothing-there frames were given
     np.testing.assert_allclose(summary["image_mse_hold_mean"][20:], full["image_mse_hold"][20:])
 
 

@@ -157,7 +157,11 @@ def test_imagine_writes_pictures_and_errors_of_context_plus_horizon(sweep_dir, t
         assert (folder / "dense.png").stat().st_size > 0
     summary_rows = list(csv.DictReader((tmp_path / "error_vs_horizon.csv").open()))
     assert len(summary_rows) == 10 and all(r["episodes"] == "2" for r in summary_rows)
-    assert "Image MSE" in (tmp_path / "summary.md").read_text()
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| image MSE, world model |" in summary and "| image MSE, nothing there |" in summary
+    assert "| path recall |" in summary and "| static obstacle seen recall |" in summary
+    classes = list(csv.DictReader((tmp_path / "classes_vs_horizon.csv").open()))
+    assert len(classes) == 10 and "vessel_obstacle_new_recall" in classes[0]
 
 
 def test_imagine_same_seed_same_pictures(sweep_dir, tmp_path):
