@@ -333,6 +333,7 @@ class AUVEnv(gym.Env):
             self._scene.position_m,
             self._scene.heading_rad,
             self.config["lookahead_m"],
+            self.config["lookahead_mode"],
         )
         return bool(
             self._reading.distances_m.min() < COLLISION_DISTANCE_M or hull_overlap(self._scene)

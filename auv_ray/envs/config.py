@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from auv_ray.envs import reward
+from auv_ray.envs.navigation import LOOKAHEAD_MODES
 from auv_ray.envs.reward import DEFAULT_REWARD_PRESET, REWARD_PARAM_RANGES, REWARD_PRESETS
 
 # The keys that end an episode before the goal or a collision (truncation). Training may set
@@ -53,7 +54,8 @@ def default_config() -> dict[str, Any]:
         "min_cumulative_reward": -2000.0,  # truncation when the raw return falls below this
         "goal_distance_m": 5.0,  # goal reached within this distance of the path end [m]
         "goal_progress": 0.99,  # ... or when the progress s/L reaches this fraction
-        "lookahead_m": 150.0,  # look-ahead distance along the path [m]
+        "lookahead_m": 150.0,  # look-ahead distance Delta [m]
+        "lookahead_mode": "path",  # "path": p(s_bar + Delta) (thesis); "tangent": on the tangent
         "observation": {
             "image": True,  # 64x64x3 uint8 ego-centric image under key "image"
             "lidar": False,  # [3, n_rays] closeness and obstacle velocities under key "lidar"
@@ -93,6 +95,7 @@ _SCHEMA: dict[str, tuple[str, Any]] = {
     "goal_distance_m": ("float", (0.0, 1000.0)),
     "goal_progress": ("float", (0.0, 1.0)),
     "lookahead_m": ("float", (1.0, 5000.0)),
+    "lookahead_mode": ("str", LOOKAHEAD_MODES),
     "observation.image": ("bool", None),
     "observation.lidar": ("bool", None),
     "observation.vector": ("bool", None),

@@ -1,9 +1,19 @@
 """Path-following quantities and the dense observation (thesis Table 3.1), scaled to [-1, 1].
 
 ``navigate`` computes, for the own vessel's position and heading, the nearest-point arclength s_bar
-(eq. 3.2), the look-ahead point p(min(L, s_bar + Delta)), the heading error toward it (eq. 3.3), the
-look-ahead heading error against the path direction there (eq. 3.4), the signed cross-track error
-(eq. 3.6), the progress alpha = s_bar / L (eq. 3.7) and the distance to the path end.
+(eq. 3.2), the look-ahead point, the heading error toward it (eq. 3.3), the look-ahead heading error
+against the path direction there (eq. 3.4), the signed cross-track error (eq. 3.6), the progress
+alpha = s_bar / L (eq. 3.7) and the distance to the path end.
+
+Two look-ahead points (``LOOKAHEAD_MODES``), both Delta metres ahead:
+
+- ``"path"`` (the thesis, gym-auv): the path point p(min(L, s_bar + Delta)). In a bend it lies
+  round the corner, so the bearing toward it points across the inside of the bend: the agent
+  that follows it cuts corners (thesis §6.2).
+- ``"tangent"`` (thesis §6.2's recommendation; Fossen's line-of-sight guidance for curved paths):
+  the point p(s_bar) + Delta * (cos chi_p(s_bar), sin chi_p(s_bar)) on the path tangent at the
+  nearest point, so the bearing toward it is chi_p(s_bar) - atan(y_e / Delta) and the path
+  direction "there" is chi_p(s_bar). On a straight path the two points coincide.
 
 ``dense_features`` turns them into the 7 dense features, each divided by a documented scale so that
 normal operation stays inside [-1, 1] (gym-auv clipped raw values, so surge saturated at 1 m/s and
@@ -44,6 +54,7 @@ DENSE_FEATURE_NAMES = (
     "progress",
 )
 N_DENSE = len(DENSE_FEATURE_NAMES)
+LOOKAHEAD_MODES = ("path", "tangent")
 
 
 @dataclass(frozen=True)
@@ -59,16 +70,33 @@ class Navigation:
     goal_distance_m: float  # distance to the path end [m]
 
 
+def lookahead_point(
+    path: Path, s_bar_m: float, lookahead_m: float, mode: str = "path"
+) -> tuple[np.ndarray, float]:
+    """The look-ahead point [2] (NED [m]) and the path direction chi_p there [rad], for the
+    nearest-point arclength ``s_bar_m`` (see the module docstring for the two modes)."""
+    if mode == "path":
+        s_lookahead = min(path.length_m, s_bar_m + lookahead_m)
+        return path.position(s_lookahead), path.direction(s_lookahead)
+    if mode == "tangent":
+        chi_p = path.direction(s_bar_m)
+        tangent = np.array([math.cos(chi_p), math.sin(chi_p)])
+        return path.position(s_bar_m) + lookahead_m * tangent, chi_p
+    raise ValueError(f"look-ahead mode must be one of {list(LOOKAHEAD_MODES)}, got {mode!r}")
+
+
 def navigate(
-    path: Path, position_m: np.ndarray, heading_rad: float, lookahead_m: float
+    path: Path,
+    position_m: np.ndarray,
+    heading_rad: float,
+    lookahead_m: float,
+    lookahead_mode: str = "path",
 ) -> Navigation:
     """Path-following quantities for a vessel at ``position_m`` with heading ``heading_rad``."""
     s_bar = path.project(position_m)
-    s_lookahead = min(path.length_m, s_bar + lookahead_m)
-    lookahead_point = path.position(s_lookahead)
-    to_lookahead = lookahead_point - position_m
+    point_m, chi_lookahead = lookahead_point(path, s_bar, lookahead_m, lookahead_mode)
+    to_lookahead = point_m - position_m
     distance = math.hypot(to_lookahead[0], to_lookahead[1])
-    chi_lookahead = path.direction(s_lookahead)
     if distance > 1e-9:
         unit = to_lookahead / distance
         bearing = math.atan2(to_lookahead[1], to_lookahead[0])

@@ -71,3 +71,74 @@ def test_full_speed_turning_does_not_saturate():
     state = np.array([0.0, 0.0, 0.0, 1.29, -0.075, 0.1])  # the largest values the Otter reaches
     nav = navigation.navigate(NORTH_PATH, state[:2], 0.0, 150.0)
     assert np.all(np.abs(navigation.dense_features(nav, state)[:3]) < 0.7)
+
+
+# A 90° corner: 400 m north, then 400 m east (PCHIP keeps both legs straight).
+CORNER_PATH = Path(np.array([[0.0, 0.0], [400.0, 0.0], [400.0, 400.0]]))
+
+
+@pytest.mark.parametrize(
+    "position, heading", [((100.0, 20.0), 0.0), ((250.0, -35.0), 0.4), ((30.0, 5.0), -1.0)]
+)
+def test_both_lookahead_modes_agree_exactly_on_a_straight_path(position, heading):
+    along = navigation.navigate(NORTH_PATH, np.array(position), heading, 150.0, "path")
+    tangent = navigation.navigate(NORTH_PATH, np.array(position), heading, 150.0, "tangent")
+    for field in along.__dataclass_fields__:
+        np.testing.assert_array_equal(getattr(along, field), getattr(tangent, field), err_msg=field)
+
+
+@pytest.mark.parametrize("before_corner_m", [20.0, 50.0, 100.0])
+def test_before_a_90_degree_corner_the_modes_differ_by_the_expected_angle(before_corner_m):
+    # On the first leg, d metres before the corner: the path point lies Delta - d along the
+    # second leg, so it bears atan2(Delta - d, d) from the vessel; the tangent point dead ahead.
+    position = np.array([400.0 - before_corner_m, 0.0])
+    along = navigation.navigate(CORNER_PATH, position, 0.0, 150.0, "path")
+    tangent = navigation.navigate(CORNER_PATH, position, 0.0, 150.0, "tangent")
+    expected = math.atan2(150.0 - before_corner_m, before_corner_m)
+    assert along.heading_error_rad - tangent.heading_error_rad == pytest.approx(expected, abs=1e-3)
+    assert tangent.heading_error_rad == pytest.approx(0.0, abs=1e-6)
+    assert along.lookahead_heading_error_rad == pytest.approx(math.pi / 2, abs=1e-3)
+    assert tangent.lookahead_heading_error_rad == pytest.approx(0.0, abs=1e-6)
+    # the same quantities that do not depend on the look-ahead point
+    assert along.cross_track_error_m == tangent.cross_track_error_m
+    assert along.progress == tangent.progress
+
+
+def test_the_tangent_point_is_fossens_line_of_sight_bearing():
+    # off a straight leg by y_e, the bearing is chi_p - atan(y_e / Delta) (Fossen's LOS law)
+    position = np.array([200.0, 30.0])  # 30 m to starboard of the northbound first leg
+    nav = navigation.navigate(CORNER_PATH, position, 0.2, 150.0, "tangent")
+    assert nav.heading_error_rad == pytest.approx(-math.atan(30.0 / 150.0) - 0.2)
+
+
+def test_an_unknown_lookahead_mode_is_refused():
+    with pytest.raises(ValueError, match="look-ahead mode must be one of"):
+        navigation.navigate(NORTH_PATH, np.array([0.0, 0.0]), 0.0, 150.0, "sideways")
+
+
+def test_the_tangent_mode_reaches_the_features_and_the_path_reward_of_the_env():
+    import gymnasium as gym
+
+    import auv_ray.envs  # noqa: F401  (registers the ids)
+
+    envs = {
+        mode: gym.make("auv_ray/PathFollowing-v0", config={"lookahead_mode": mode}).unwrapped
+        for mode in navigation.LOOKAHEAD_MODES
+    }
+    rewards, headings = {}, {}
+    for mode, env in envs.items():
+        env.reset(seed=11)
+        for _ in range(120):  # hard to port: the vessel leaves the path, into its bends
+            obs, reward, *_, info = env.step(np.array([1.0, -0.6], dtype=np.float32))
+        terms = info["reward_terms"]
+        assert sum(terms.values()) == pytest.approx(reward, rel=1e-9, abs=1e-12)
+        rewards[mode], headings[mode] = terms["path"], env.navigation.heading_error_rad
+        s_bar = env.navigation.s_bar_m
+        point, _ = navigation.lookahead_point(env.scenario.path, s_bar, 150.0, mode)
+        to_point = point - env.scene.position_m
+        np.testing.assert_allclose(
+            env.navigation.lookahead_unit_ned, to_point / np.linalg.norm(to_point), atol=1e-12
+        )
+    assert headings["path"] != headings["tangent"] and rewards["path"] != rewards["tangent"]
+    with pytest.raises(ValueError, match="lookahead_mode"):
+        gym.make("auv_ray/PathFollowing-v0", config={"lookahead_mode": "sideways"})
