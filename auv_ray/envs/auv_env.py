@@ -7,6 +7,7 @@ features), ``reward`` (per-term reward) and ``rendering``.
 
 from __future__ import annotations
 
+import math
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -159,6 +160,7 @@ class AUVEnv(gym.Env):
         self._image_renderer: EgoImageRenderer | None = None
         self._scene_renderer = None
         self._scenario: Scenario | None = None
+        self._path_corners_m = np.zeros(0)  # arclengths of the path's corners [m]
         self._state = np.zeros(6)
         self._time_s = 0.0
         self._step_count = 0
@@ -199,6 +201,7 @@ class AUVEnv(gym.Env):
             self.scenario_name, self.np_random, self.config["scenario"]
         )
         self._state = self._scenario.initial_state.astype(np.float64, copy=True)
+        self._path_corners_m = self._scenario.path.corner_arclengths()
         self._time_s = 0.0
         self._step_count = 0
         self._cumulative_reward = 0.0
@@ -378,12 +381,18 @@ class AUVEnv(gym.Env):
             observation["lidar"] = np.clip(lidar, -1.0, 1.0, out=lidar)
         return observation
 
+    def _corner_distance_m(self, s_bar_m: float) -> float:
+        """Arclength from the nearest path point to the nearest path corner [m] (inf: none)."""
+        corners = self._path_corners_m
+        return float(np.abs(corners - s_bar_m).min()) if corners.size else math.inf
+
     def _info(self, navigation: Navigation, collision: bool, reached_goal: bool) -> dict[str, Any]:
         return {
             "collision": collision,
             "reached_goal": reached_goal,
             "progress": navigation.progress,
             "cross_track_error": navigation.cross_track_error_m,
+            "corner_distance": self._corner_distance_m(navigation.s_bar_m),
             "goal_distance": navigation.goal_distance_m,
             "state": self._state.copy(),
         }

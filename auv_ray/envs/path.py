@@ -21,6 +21,8 @@ from scipy.interpolate import PchipInterpolator
 from auv_ray.envs.dynamics import wrap_angle
 
 FINE_STEP_M = 0.05  # chord-parameter step of the fine sampling used to measure arclength [m]
+CORNER_WINDOW_M = 100.0  # a corner turns the path direction between s - this and s + this [m]
+CORNER_MIN_TURN_RAD = math.radians(30.0)  # ... by at least this much [rad]
 
 
 class Path:
@@ -119,6 +121,21 @@ class Path:
         offset_S_2 = relative_S_2 - t_S[:, None] * self._segment_S_2
         nearest = int(np.argmin(np.einsum("ij,ij->i", offset_S_2, offset_S_2)))
         return float(self.arclengths_m[nearest] + t_S[nearest] * self.spacing_m)
+
+    def corner_arclengths(
+        self, window_m: float = CORNER_WINDOW_M, min_turn_rad: float = CORNER_MIN_TURN_RAD
+    ) -> np.ndarray:
+        """Arclengths [m] of the path's corners: the interior waypoints at which the path
+        direction ``window_m`` after differs from the one ``window_m`` before by at least
+        ``min_turn_rad`` (a PCHIP path bends only around its waypoints)."""
+        corners = []
+        for waypoint in self.waypoints_m[1:-1]:
+            s_m = self.project(waypoint)
+            before = self.direction(max(0.0, s_m - window_m))
+            after = self.direction(min(self.length_m, s_m + window_m))
+            if abs(wrap_angle(after - before)) >= min_turn_rad:
+                corners.append(s_m)
+        return np.array(corners, dtype=np.float64)
 
     def cross_track_error(self, position_m: np.ndarray, s_bar_m: float) -> float:
         """Signed cross-track error y_e [m] of thesis eq. 3.6: positive to starboard of the path.

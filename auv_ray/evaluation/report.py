@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from auv_ray.envs.episode_metrics import NEAR_CORNER_M
 from auv_ray.evaluation.rollout import EpisodeRecord
 from auv_ray.evaluation.stats import Estimate, mean_estimate, rate_estimate
 
@@ -22,6 +23,11 @@ METRICS = {
         "mean abs. cross-track error [m]",
         lambda o: mean_estimate([x.mean_cross_track_error_m for x in o]),
     ),
+    "cross_track_error_near_corners_m_mean": (
+        f"mean abs. cross-track error within {NEAR_CORNER_M:g} m of a corner [m]",
+        # episodes that never came near a corner (NaN) are left out
+        lambda o: mean_estimate([x.mean_cross_track_error_near_corners_m for x in o]),
+    ),
     "episode_length_mean": ("mean length [steps]", lambda o: mean_estimate([x.length for x in o])),
     "episode_return_mean": ("mean return", lambda o: mean_estimate([x.episode_return for x in o])),
 }
@@ -32,6 +38,7 @@ CSV_COLUMNS = (
     "collision",
     "progress",
     "mean_cross_track_error_m",
+    "mean_cross_track_error_near_corners_m",
     "length",
     "episode_return",
     "terminated",
@@ -83,6 +90,7 @@ def write_episodes_csv(path: Path, records: Sequence[EpisodeRecord]) -> None:
                     int(o.collision),
                     f"{o.progress:.6f}",
                     f"{o.mean_cross_track_error_m:.6f}",
+                    f"{o.mean_cross_track_error_near_corners_m:.6f}",
                     o.length,
                     f"{o.episode_return:.6f}",
                     int(r.terminal_info.get("terminated", False)),

@@ -142,3 +142,32 @@ def test_the_tangent_mode_reaches_the_features_and_the_path_reward_of_the_env():
     assert headings["path"] != headings["tangent"] and rewards["path"] != rewards["tangent"]
     with pytest.raises(ValueError, match="lookahead_mode"):
         gym.make("auv_ray/PathFollowing-v0", config={"lookahead_mode": "sideways"})
+
+
+def test_the_cross_track_error_near_corners_is_averaged_apart():
+    from auv_ray.envs.episode_metrics import NEAR_CORNER_M, EpisodeTally
+
+    tally = EpisodeTally()
+    for cte_m, corner_m in ((2.0, 500.0), (10.0, NEAR_CORNER_M), (-20.0, 3.0), (4.0, math.inf)):
+        tally.add_step({"cross_track_error": cte_m, "corner_distance": corner_m})
+    outcome = EpisodeTally.from_state(tally.to_state()).outcome()
+    assert outcome.mean_cross_track_error_m == pytest.approx(9.0)
+    assert outcome.mean_cross_track_error_near_corners_m == pytest.approx(15.0)
+    far = EpisodeTally()
+    far.add_step({"cross_track_error": 1.0, "corner_distance": 500.0})
+    assert math.isnan(far.outcome().mean_cross_track_error_near_corners_m)
+
+
+def test_the_env_reports_the_arclength_to_the_nearest_corner():
+    import gymnasium as gym
+
+    import auv_ray.envs  # noqa: F401  (registers the ids)
+
+    env = gym.make("auv_ray/PathFollowing-v0").unwrapped
+    _, info = env.reset(seed=4)
+    corners = env.scenario.path.corner_arclengths()
+    assert corners.size >= 1  # a random 5- or 7-waypoint path bends somewhere
+    for _ in range(30):
+        _, _, _, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        expected = np.abs(corners - env.navigation.s_bar_m).min()
+        assert info["corner_distance"] == pytest.approx(expected)

@@ -148,3 +148,13 @@ def test_invalid_waypoints_are_rejected():
         Path(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="finite"):
         Path(np.array([[0.0, 0.0], [np.nan, 1.0]]))
+
+
+def test_corners_are_the_interior_waypoints_where_the_path_turns():
+    corner = Path(np.array([[0.0, 0.0], [400.0, 0.0], [400.0, 400.0]]))
+    np.testing.assert_allclose(corner.corner_arclengths(), [400.0], atol=1.0)
+    straight = Path(np.array([[0.0, 0.0], [200.0, 0.0], [400.0, 0.0]]))
+    assert straight.corner_arclengths().size == 0
+    gentle = Path(np.array([[0.0, 0.0], [400.0, 0.0], [800.0, 100.0]]))  # at most a 14° bend
+    assert gentle.corner_arclengths().size == 0
+    assert corner.corner_arclengths(min_turn_rad=math.radians(91.0)).size == 0

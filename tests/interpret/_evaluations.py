@@ -14,9 +14,23 @@ def write_evaluation(trial: Path, successes, collisions, returns, seed: int = 1_
     folder = trial.parent / "evaluation" / trial.name
     folder.mkdir(parents=True)
     with (folder / "episodes.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(CSV_COLUMNS)
+        writer = csv.DictWriter(handle, CSV_COLUMNS)
+        writer.writeheader()
         for i, (s, c, r) in enumerate(zip(successes, collisions, returns, strict=True)):
-            writer.writerow([i, seed + i, int(s), int(c), 1.0, 0.5, 300, r, 1, 0])
+            writer.writerow(
+                {
+                    "index": i,
+                    "seed": seed + i,
+                    "success": int(s),
+                    "collision": int(c),
+                    "progress": 1.0,
+                    "mean_cross_track_error_m": 0.5,
+                    "mean_cross_track_error_near_corners_m": 0.8,
+                    "length": 300,
+                    "episode_return": r,
+                    "terminated": 1,
+                    "truncated": 0,
+                }
+            )
     (folder / "metrics.json").write_text(json.dumps({"seed": seed, "episodes": len(successes)}))
     return folder
