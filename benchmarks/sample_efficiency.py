@@ -8,8 +8,12 @@ training), and appends a row to ``<out>/ppo.csv``.
 
 ``--summarize`` puts those rows beside the DreamerV2 evaluations that ``dreamer_ablation.py``
 ran with the same episode count (its ``--wide-eval-at`` rows and final rows) and writes
-``comparison.csv``, ``comparison.md`` and ``comparison.png`` (success with 95 % Wilson intervals
-over env steps, one line per algorithm and seed)::
+``comparison.csv``, ``comparison.md``, ``pooled.md`` (each algorithm's seeds pooled at each
+milestone) and ``comparison.png`` (success with 95 % Wilson intervals over env steps, one line per
+algorithm and seed). Each DreamerV2 group is ``--dreamer-dir [LABEL=]DIR`` (an arm folder of
+``seed<k>/curve.csv``) or ``--dreamer-curves LABEL=GLOB`` (curve files named ``*seed<k>.csv``, as
+committed); ``--ppo-csv`` takes the PPO rows of an earlier ``comparison.csv`` instead of
+``<out>/ppo.csv``::
 
     python benchmarks/sample_efficiency.py --out results/ppo_mo --seeds 0 1
     python benchmarks/sample_efficiency.py --out results/ppo_mo --summarize \\
@@ -163,11 +167,36 @@ def dreamer_curves(dreamer_dir: Path) -> dict[int, list[dict]]:
     }
 
 
-def dreamer_rows(curves: dict[int, list[dict]], episodes: int) -> list[dict]:
+def committed_curves(pattern: str) -> dict[int, list[dict]]:
+    """Seed → rows of curve files named ``…seed<k>.csv`` (as committed under benchmarks/)."""
+    import glob
+    import re
+
+    from dreamer_ablation import read_curve
+
+    curves = {}
+    for name in sorted(glob.glob(pattern)):
+        match = re.search(r"seed(\d+)\.csv$", name)
+        if match is None:
+            raise SystemExit(f"{name}: a committed curve's name must end in seed<k>.csv")
+        curves[int(match.group(1))] = read_curve(Path(name))
+    if not curves:
+        raise SystemExit(f"no curve files match {pattern!r}")
+    return curves
+
+
+def _labelled(text: str, default_label: str) -> tuple[str, str]:
+    label, sep, value = text.partition("=")
+    return (label, value) if sep else (default_label, text)
+
+
+def dreamer_rows(
+    curves: dict[int, list[dict]], episodes: int, algorithm: str = "dreamerv2"
+) -> list[dict]:
     """DreamerV2 evaluations with ``episodes`` episodes from :func:`dreamer_curves`."""
     return [
         _evaluation_row(
-            algorithm="dreamerv2",
+            algorithm=algorithm,
             seed=seed,
             milestone=record["env_steps"],
             env_steps=record["env_steps"],
@@ -185,12 +214,21 @@ def dreamer_rows(curves: dict[int, list[dict]], episodes: int) -> list[dict]:
 def summarize(args) -> None:
     results = args.results_dir or args.out
     results.mkdir(parents=True, exist_ok=True)
+    ppo_rows = _read_rows(args.ppo_csv or args.out / "ppo.csv")
     rows = [
         {k: (v if k == "algorithm" else float(v)) for k, v in r.items()}
-        for r in _read_rows(args.out / "ppo.csv")
+        for r in ppo_rows
+        if r["algorithm"] == "ppo"
     ]
-    curves = dreamer_curves(args.dreamer_dir) if args.dreamer_dir else {}
-    rows += dreamer_rows(curves, args.episodes)
+    groups: dict[str, dict[int, list[dict]]] = {}
+    for text in args.dreamer_dir or []:
+        label, folder = _labelled(text, "dreamerv2")
+        groups[label] = dreamer_curves(Path(folder))
+    for text in args.dreamer_curves or []:
+        label, pattern = _labelled(text, "dreamerv2")
+        groups[label] = committed_curves(pattern)
+    for label, curves in groups.items():
+        rows += dreamer_rows(curves, args.episodes, label)
     if not rows:
         raise SystemExit(f"no evaluations under {args.out}")
     rows.sort(key=lambda r: (r["algorithm"], r["seed"], r["env_steps"]))
@@ -211,21 +249,80 @@ def summarize(args) -> None:
     ]
     (results / "comparison.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    _plot(rows, curves, results / "comparison.png", args.title)
+    pooled = pooled_lines(rows)
+    (results / "pooled.md").write_text("\n".join(pooled) + "\n")
+    print("\n".join(pooled))
+    _plot(rows, groups, results / "comparison.png", args.title)
+
+
+#: PPO's milestones land a few env steps past DreamerV2's; this many apart count as one.
+MILESTONE_TOLERANCE = 2000
+
+
+def pooled_lines(rows: list[dict]) -> list[str]:
+    """Markdown: per algorithm and milestone, the successes of all its seeds there pooled, with
+    the Wilson interval of the pooled count (only milestones that every seed reached)."""
+    from auv_ray.evaluation.stats import wilson_interval
+
+    seeds: dict[str, set] = {}
+    for r in rows:
+        seeds.setdefault(r["algorithm"], set()).add(int(r["seed"]))
+    steps = sorted({int(r["milestone"]) for r in rows})
+    centres: list[int] = []
+    for step in steps:  # cluster milestones that lie within the tolerance
+        if not centres or step - centres[-1] > MILESTONE_TOLERANCE:
+            centres.append(step)
+    lines = [
+        "| algorithm | seeds | env steps | success, pooled [95 % CI] | episodes |",
+        "|---|---|---|---|---|",
+    ]
+    for algorithm in sorted(seeds):
+        for centre in centres:
+            near = [
+                r
+                for r in rows
+                if r["algorithm"] == algorithm
+                and 0 <= int(r["milestone"]) - centre <= MILESTONE_TOLERANCE
+            ]
+            if {int(r["seed"]) for r in near} != seeds[algorithm]:
+                continue
+            k, n = sum(int(r["successes"]) for r in near), sum(int(r["episodes"]) for r in near)
+            estimate = wilson_interval(k, n)
+            low, high = (
+                min(int(r["env_steps"]) for r in near),
+                max(int(r["env_steps"]) for r in near),
+            )
+            span = f"{low:,}" if low == high else f"{low:,}–{high:,}"
+            lines.append(
+                f"| {algorithm} | {', '.join(str(s) for s in sorted(seeds[algorithm]))} "
+                f"| {span} | {estimate.value:.1%} [{estimate.ci_low:.1%}, "
+                f"{estimate.ci_high:.1%}] | {n} |"
+            )
+    return lines
 
 
 #: Line and marker style per seed (seed modulo their number).
 _STYLES = ("o-", "s--", "^:", "D-.")
 
 
-def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str) -> None:
+#: Colour per algorithm label; other labels take the rest of matplotlib's cycle.
+COLOURS = {"ppo": "tab:blue", "dreamerv2": "tab:red", "dreamerv2 image": "tab:green"}
+COLOURS["dreamerv2 lidar"] = "tab:purple"
+
+
+def _plot(
+    rows: list[dict], groups: dict[str, dict[int, list[dict]]], png: Path, title: str
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(11, 4.5))
-    colors = {"ppo": "tab:blue", "dreamerv2": "tab:red"}
+    spare = iter(("tab:orange", "tab:brown", "tab:olive", "tab:cyan"))
+    colors = {**COLOURS}
+    for label in sorted({r["algorithm"] for r in rows} - set(colors)):
+        colors[label] = next(spare, "k")
     for (algorithm, seed), group in _groups(rows).items():
         steps = np.array([r["env_steps"] for r in group])
         success = np.array([r["success"] for r in group])
@@ -240,17 +337,18 @@ def _plot(rows: list[dict], curves: dict[int, list[dict]], png: Path, title: str
             capsize=3,
             label=f"{algorithm} seed {int(seed)}",
         )
-    for seed, records in curves.items():
-        ax.plot(
-            [r["env_steps"] for r in records],
-            [100 * r["eval_success_rate"] for r in records],
-            _STYLES[seed % len(_STYLES)],
-            color=colors["dreamerv2"],
-            alpha=0.35,
-            ms=3,
-            lw=1,
-            label=f"dreamerv2 seed {seed}, every evaluation (10 or 50 episodes)",
-        )
+    for label, curves in groups.items():
+        for seed, records in curves.items():
+            ax.plot(
+                [r["env_steps"] for r in records],
+                [100 * r["eval_success_rate"] for r in records],
+                _STYLES[seed % len(_STYLES)],
+                color=colors[label],
+                alpha=0.35,
+                ms=3,
+                lw=1,
+                label=f"{label} seed {seed}, every evaluation (10 or 50 episodes)",
+            )
     ax.set_title(title)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success on held-out seeds [%] (95 % Wilson)")
@@ -277,7 +375,21 @@ def main() -> None:
     parser.add_argument("--milestones", type=int, nargs="*", default=[12_000, 25_000, 50_000])
     parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes")
     parser.add_argument("--summarize", action="store_true")
-    parser.add_argument("--dreamer-dir", type=Path, help="a dreamer_ablation.py arm folder")
+    parser.add_argument(
+        "--dreamer-dir",
+        action="append",
+        help="[LABEL=]DIR: a dreamer_ablation.py arm folder (repeatable; label dreamerv2)",
+    )
+    parser.add_argument(
+        "--dreamer-curves",
+        action="append",
+        help="LABEL=GLOB: committed curve files named *seed<k>.csv (repeatable)",
+    )
+    parser.add_argument(
+        "--ppo-csv",
+        type=Path,
+        help="take PPO's rows from this comparison.csv (default out/ppo.csv)",
+    )
     parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
     parser.add_argument(
         "--title", default="auv_ray/MovingObstacles-v0, vector observation", help="of the plot"
