@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,7 @@ def import_pygame() -> ModuleType:
     return pygame
 
 
-def surface_to_array(pygame: ModuleType, surface) -> np.ndarray:
+def surface_to_array(pygame: ModuleType, surface: Any) -> np.ndarray:
     """[height, width, 3] uint8 copy of a surface, row 0 at the top."""
     width, height = surface.get_size()
     pixels = np.frombuffer(pygame.image.tobytes(surface, "RGB"), dtype=np.uint8)

@@ -86,7 +86,9 @@ def oracle_measure(
     return RangefinderReading(distances, radial, lateral, hit_index)
 
 
-def _analytic_circle(px, py, dx, dy, cx, cy, r):
+def _analytic_circle(
+    px: float, py: float, dx: float, dy: float, cx: float, cy: float, r: float
+) -> float | None:
     """Near root of |p + t d - c| = r for t >= 0, 0 inside, None when missed."""
     ox, oy = px - cx, py - cy
     if math.hypot(ox, oy) <= r + CONTACT_TOLERANCE_M:

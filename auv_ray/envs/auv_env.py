@@ -7,7 +7,7 @@ features), ``reward`` (per-term reward) and ``rendering``.
 
 from __future__ import annotations
 
-from typing import Any, SupportsFloat
+from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -30,12 +30,15 @@ from auv_ray.envs.reward import los_colav_reward
 from auv_ray.envs.scenarios import SCENARIOS, Scenario, generate_scenario
 from auv_ray.envs.scene import Scene
 
+if TYPE_CHECKING:
+    from auv_ray.envs.rendering import SceneRenderer
+
 IMAGE_SIZE_PX = 64  # side of the ego image [px]
 IMAGE_VIEW_M = 320.0  # side of the square the ego image shows [m]
 IMAGE_TRAIL_S = 100  # seconds of own trail drawn in the ego image
 
 
-class AUVEnv(gym.Env):
+class AUVEnv(gym.Env[Any, np.ndarray]):
     """Path following with collision avoidance for the Otter USV (Brudeli 2023, after gym-auv).
 
     ## Description
@@ -157,7 +160,7 @@ class AUVEnv(gym.Env):
         self.observation_space = self._build_observation_space()
 
         self._image_renderer: EgoImageRenderer | None = None
-        self._scene_renderer = None
+        self._scene_renderer: SceneRenderer | None = None
         self._scenario: Scenario | None = None
         self._state = np.zeros(6)
         self._time_s = 0.0
@@ -169,11 +172,11 @@ class AUVEnv(gym.Env):
         self._reading: RangefinderReading | None = None
         self._navigation: Navigation | None = None
 
-    def _build_observation_space(self) -> spaces.Space:
+    def _build_observation_space(self) -> spaces.Space[Any]:
         if self._vector_mode:
             size = N_DENSE + 3 * self._n_sectors
             return spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
-        parts: dict[str, spaces.Space] = {
+        parts: dict[str, spaces.Space[Any]] = {
             "dense": spaces.Box(-1.0, 1.0, shape=(N_DENSE,), dtype=np.float32)
         }
         if self._use_image:
@@ -205,7 +208,7 @@ class AUVEnv(gym.Env):
         self._last_reward = 0.0
         self._trail_m = np.zeros((self.config["max_episode_steps"], 2))
         collision = self._sense()
-        navigation = self._navigation
+        _, _, navigation = self._sensed()
         reached_goal = self._reached_goal(navigation)
         if self.render_mode == "human":
             self.render()
@@ -227,14 +230,14 @@ class AUVEnv(gym.Env):
         self._step_count += 1
 
         collision = self._sense()
-        navigation = self._navigation
+        scene, reading, navigation = self._sensed()
         reached_goal = self._reached_goal(navigation)
         terms = los_colav_reward(
             self._reward_params,
-            self._scene.velocity_ned_mps,
+            scene.velocity_ned_mps,
             navigation.lookahead_unit_ned,
             self._rangefinder.ray_angles_body_rad,
-            self._reading,
+            reading,
             collision,
             reached_goal,
         )
@@ -252,7 +255,8 @@ class AUVEnv(gym.Env):
             self.render()
         return self._observation(), reward, terminated, truncated, info
 
-    def render(self) -> np.ndarray | None:
+    # gymnasium declares render() -> RenderFrame with an unbound type variable
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         """A full-scene frame (``rgb_array``) or a window update (``human``)."""
         if self.render_mode is None:
             gym.logger.warn(
@@ -262,6 +266,7 @@ class AUVEnv(gym.Env):
             return None
         if self._scene is None:
             raise RuntimeError("AUVEnv.render() called before reset()")
+        scene, reading, navigation = self._sensed()
         if self._scene_renderer is None:
             from auv_ray.envs.rendering import SceneRenderer
 
@@ -273,10 +278,10 @@ class AUVEnv(gym.Env):
             "step": float(self._step_count),
             "reward": self._last_reward,
             "return": self._cumulative_reward,
-            "progress": self._navigation.progress,
-            "cross-track error [m]": self._navigation.cross_track_error_m,
+            "progress": navigation.progress,
+            "cross-track error [m]": navigation.cross_track_error_m,
         }
-        return self._scene_renderer.render(self._scene, overlay, self._reading)
+        return self._scene_renderer.render(scene, overlay, reading)
 
     def close(self) -> None:
         if self._scene_renderer is not None:
@@ -326,20 +331,30 @@ class AUVEnv(gym.Env):
 
     def _sense(self) -> bool:
         """Build the scene, cast the rays and navigate; returns whether the vessel collides."""
-        self._scene = self._build_scene()
-        self._reading = self._rangefinder.measure(self._scene)
+        self._scene = scene = self._build_scene()
+        self._reading = reading = self._rangefinder.measure(scene)
         self._navigation = navigate(
-            self._scenario.path,
-            self._scene.position_m,
-            self._scene.heading_rad,
+            self._started().path,
+            scene.position_m,
+            scene.heading_rad,
             self.config["lookahead_m"],
         )
-        return bool(
-            self._reading.distances_m.min() < COLLISION_DISTANCE_M or hull_overlap(self._scene)
-        )
+        return bool(reading.distances_m.min() < COLLISION_DISTANCE_M or hull_overlap(scene))
+
+    def _started(self) -> Scenario:
+        """The current episode's scenario."""
+        if self._scenario is None:
+            raise RuntimeError("AUVEnv used before reset()")
+        return self._scenario
+
+    def _sensed(self) -> tuple[Scene, RangefinderReading, Navigation]:
+        """The scene, rangefinder sweep and navigation of the last reset or step."""
+        if self._scene is None or self._reading is None or self._navigation is None:
+            raise RuntimeError("AUVEnv used before reset()")
+        return self._scene, self._reading, self._navigation
 
     def _build_scene(self) -> Scene:
-        scenario = self._scenario
+        scenario = self._started()
         position = self._state[:2].copy()
         heading = float(self._state[2])
         return Scene(
@@ -362,18 +377,19 @@ class AUVEnv(gym.Env):
         )
 
     def _observation(self) -> Any:
-        dense = dense_features(self._navigation, self._state)
+        scene, reading, navigation = self._sensed()
+        dense = dense_features(navigation, self._state)
         if self._vector_mode:
-            sectors = sector_features(self._reading, self._rangefinder.range_m, self._n_sectors)
+            sectors = sector_features(reading, self._rangefinder.range_m, self._n_sectors)
             vector = np.concatenate([dense, sectors]).astype(np.float32, copy=False)
             return np.clip(vector, -1.0, 1.0, out=vector)
         observation: dict[str, np.ndarray] = {"dense": dense}
         if self._use_image:
             if self._image_renderer is None:
                 self._image_renderer = EgoImageRenderer(IMAGE_SIZE_PX, IMAGE_VIEW_M, IMAGE_TRAIL_S)
-            observation["image"] = self._image_renderer.render(self._scene)
+            observation["image"] = self._image_renderer.render(scene)
         if self._use_lidar:
-            lidar = lidar_features(self._reading, self._rangefinder.range_m)
+            lidar = lidar_features(reading, self._rangefinder.range_m)
             observation["lidar"] = np.clip(lidar, -1.0, 1.0, out=lidar)
         return observation
 

@@ -97,7 +97,8 @@ def generalized_force(f1_n: float, f2_n: float) -> tuple[float, float, float]:
 
 def state_derivative(state: np.ndarray, tau: tuple[float, float, float]) -> np.ndarray:
     """d/dt [x, y, psi, u, v, r] for a generalized force tau = (X [N], Y [N], N [N m])."""
-    return np.array(_derivative(*(float(s) for s in state[2:]), *tau))
+    psi, u, v, r = (float(s) for s in state[2:])
+    return np.array(_derivative(psi, u, v, r, *tau))
 
 
 def _derivative(

@@ -66,7 +66,10 @@ def segment_boxes(points_P_2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def polyline_runs_in_box(
-    points_P_2: np.ndarray, center_m, half_width_m: float, boxes=None
+    points_P_2: np.ndarray,
+    center_m: np.ndarray,
+    half_width_m: float,
+    boxes: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[np.ndarray]:
     """Pieces of a polyline whose segments touch the axis-aligned box around ``center_m``.
 
@@ -111,7 +114,9 @@ class EgoImageRenderer:
         self._path_m = np.zeros((0, 2))
         self._path_boxes: tuple[np.ndarray, np.ndarray] | None = None
 
-    def to_pixels(self, points_N_2: np.ndarray, position_m, heading_rad: float) -> np.ndarray:
+    def to_pixels(
+        self, points_N_2: np.ndarray, position_m: np.ndarray, heading_rad: float
+    ) -> np.ndarray:
         """[N, 2] (column, row) pixel coordinates of NED points: bow up, starboard right."""
         rel = np.asarray(points_N_2, dtype=float) - np.asarray(position_m, dtype=float)
         c, s = np.cos(heading_rad), np.sin(heading_rad)
@@ -202,7 +207,9 @@ class EgoImageRenderer:
         runs = polyline_runs_in_box(trail, position, self._half_box_m)
         return [("lines", TRAIL_RGB, run, 0.0) for run in runs]
 
-    def _visible_obstacles(self, scene: Scene, position: np.ndarray):
+    def _visible_obstacles(
+        self, scene: Scene, position: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Indices of the static circles and of the vessel hulls whose bounding boxes reach into
         the view."""
         half_box = self._half_box_m
@@ -235,7 +242,9 @@ class EgoImageRenderer:
         n_circles = np.asarray(scene.circle_radii_m).size
         return (circles + 1).tolist() + (vessels + n_circles + 1).tolist()
 
-    def _int_pixels(self, points_N_2, position, heading) -> list:
+    def _int_pixels(
+        self, points_N_2: np.ndarray, position: np.ndarray, heading: float
+    ) -> list[list[int]]:
         """Pixel coordinates floored to the containing pixel, as a list for pygame."""
         return np.floor(self.to_pixels(points_N_2, position, heading)).astype(np.int64).tolist()
 

@@ -50,7 +50,7 @@ def sector_of_ray(n_rays: int, n_sectors: int = 9, c: float = SECTOR_LOGISTIC_C)
         raise ValueError(f"n_sectors must be in [1, n_rays={n_rays}], got {n_sectors!r}")
     x = np.arange(n_rays, dtype=float)
 
-    def sigma(v):
+    def sigma(v: np.ndarray | float) -> np.ndarray:
         return n_sectors / (1.0 + np.exp((n_rays / 2.0 - v) / (c * n_rays)))
 
     sector = np.floor(sigma(x) - sigma(0.0)).astype(np.int64)

@@ -141,7 +141,9 @@ class Rangefinder:
             hit_index=best_index,
         )
 
-    def _candidate_pairs(self, rel_O_2, radius_O, heading_rad) -> tuple[np.ndarray, np.ndarray]:
+    def _candidate_pairs(
+        self, rel_O_2: np.ndarray, radius_O: np.ndarray, heading_rad: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(ray index [P], obstacle index [P]) of the rays that can meet each enclosing circle.
 
         A ray can only meet a circle of radius R seen at distance d and body bearing beta if its
@@ -166,7 +168,13 @@ class Rangefinder:
         return ray_P, obs_P
 
 
-def _take_closest(best_m, best_index, ray_P, t_P, obstacle_P) -> None:
+def _take_closest(
+    best_m: np.ndarray,
+    best_index: np.ndarray,
+    ray_P: np.ndarray,
+    t_P: np.ndarray,
+    obstacle_P: np.ndarray,
+) -> None:
     """Per ray, keep the nearest candidate hit (the first listed on ties) in place."""
     order = np.lexsort((t_P, ray_P))
     ray_sorted = ray_P[order]
@@ -179,7 +187,9 @@ def _take_closest(best_m, best_index, ray_P, t_P, obstacle_P) -> None:
     best_index[ray_P[pick]] = obstacle_P[pick]
 
 
-def _circles_in_range(centers_C_2, radii_C, position_m, range_m) -> np.ndarray:
+def _circles_in_range(
+    centers_C_2: np.ndarray, radii_C: np.ndarray, position_m: np.ndarray, range_m: float
+) -> np.ndarray:
     """Indices of circles whose boundary may lie within ``range_m`` of the sensor."""
     if radii_C.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
@@ -188,14 +198,16 @@ def _circles_in_range(centers_C_2, radii_C, position_m, range_m) -> np.ndarray:
     return np.flatnonzero(dist - radii_C <= range_m)
 
 
-def _enclosing_circles(hulls_M_K_2) -> tuple[np.ndarray, np.ndarray]:
+def _enclosing_circles(hulls_M_K_2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(centre [M, 2], radius [M]): vertex mean and the largest vertex distance from it."""
     centers = hulls_M_K_2.mean(axis=1)
     radii = np.sqrt(((hulls_M_K_2 - centers[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
     return centers, radii
 
 
-def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
+def _polygons_in_range(
+    hulls_M_K_2: np.ndarray, position_m: np.ndarray, range_m: float
+) -> np.ndarray:
     """Indices of hulls whose bounding box reaches within ``range_m`` of ``position_m``.
 
     A box test is looser than the range circle (it keeps hulls near the box corners) and
@@ -208,7 +220,9 @@ def _polygons_in_range(hulls_M_K_2, position_m, range_m) -> np.ndarray:
     return np.flatnonzero(((lo <= range_m) & (hi >= -range_m)).all(axis=1))
 
 
-def _ray_circle_distances(dirs_P_2, rel_P_2, radii_P) -> np.ndarray:
+def _ray_circle_distances(
+    dirs_P_2: np.ndarray, rel_P_2: np.ndarray, radii_P: np.ndarray
+) -> np.ndarray:
     """[P] distance along ray p to circle p's boundary (sensor at the origin), inf if missed.
 
     A sensor inside or on the circle (within ``CONTACT_TOLERANCE_M``) reads 0. The near root is
@@ -228,7 +242,9 @@ def _ray_circle_distances(dirs_P_2, rel_P_2, radii_P) -> np.ndarray:
     return t
 
 
-def _ray_polygon_distances(dirs_P_2, a_P_K_2, b_P_K_2, inside_P) -> np.ndarray:
+def _ray_polygon_distances(
+    dirs_P_2: np.ndarray, a_P_K_2: np.ndarray, b_P_K_2: np.ndarray, inside_P: np.ndarray
+) -> np.ndarray:
     """[P] distance along ray p to the boundary of polygon p (edges a -> b), inf if missed.
 
     Every edge is intersected exactly (vertices inclusive, so grazing a corner is a hit); an edge
@@ -261,7 +277,7 @@ def _ray_polygon_distances(dirs_P_2, a_P_K_2, b_P_K_2, inside_P) -> np.ndarray:
     return t_P
 
 
-def _origin_inside(hulls_V_K_2) -> np.ndarray:
+def _origin_inside(hulls_V_K_2: np.ndarray) -> np.ndarray:
     """[V] bool: the origin lies inside or on each polygon (even-odd rule plus an on-edge check)."""
     a = hulls_V_K_2
     b = np.roll(hulls_V_K_2, -1, axis=1)
@@ -301,7 +317,9 @@ def hull_overlap(scene: Scene) -> bool:
     return False
 
 
-def _polygon_touches_circles(poly_K_2, centers_C_2, radii_C) -> bool:
+def _polygon_touches_circles(
+    poly_K_2: np.ndarray, centers_C_2: np.ndarray, radii_C: np.ndarray
+) -> bool:
     """Any circle whose centre is inside the polygon or within its radius of an edge."""
     a = poly_K_2[None, :, :]
     e = np.roll(poly_K_2, -1, axis=0)[None, :, :] - a
@@ -316,12 +334,12 @@ def _polygon_touches_circles(poly_K_2, centers_C_2, radii_C) -> bool:
     return bool(inside_C.any())
 
 
-def _polygons_touch(p_K_2, q_J_2) -> bool:
+def _polygons_touch(p_K_2: np.ndarray, q_J_2: np.ndarray) -> bool:
     """Two simple polygons intersect: some pair of edges meets, or one holds the other's vertex."""
     pa, pb = p_K_2, np.roll(p_K_2, -1, axis=0)
     qa, qb = q_J_2, np.roll(q_J_2, -1, axis=0)
 
-    def orient(o, a, b):
+    def orient(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
             b[..., 0] - o[..., 0]
         )

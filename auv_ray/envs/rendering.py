@@ -13,6 +13,8 @@ window and returns None (under ``SDL_VIDEODRIVER=dummy`` the window is virtual).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from auv_ray.envs._pygame import import_pygame, surface_to_array
@@ -32,6 +34,8 @@ OUTLINE_RGB = (55, 75, 105)  # DARK_BLUE, obstacle outlines and text
 RAY_MISS_RGB = (200, 225, 255)
 MARGIN_M = 60.0  # free water around the path in the frame [m]
 GLYPH_PX = 14.0  # length of the own-vessel glyph [px]
+
+_ToPixels = Callable[[np.ndarray], list[list[float]]]  # NED points [N, 2] -> pixel list
 
 
 class SceneRenderer:
@@ -106,7 +110,7 @@ class SceneRenderer:
             self._pygame.display.quit()
             self._window = None
 
-    def _view_transform(self, scene: Scene):
+    def _view_transform(self, scene: Scene) -> _ToPixels:
         """A function NED points [N, 2] -> pixel list, fitting the path and the vessel."""
         points = np.concatenate(
             (
@@ -122,7 +126,7 @@ class SceneRenderer:
         self._scale = scale
         half_w, half_h = 0.5 * self.width_px, 0.5 * self.height_px
 
-        def to_px(points_N_2) -> list:
+        def to_px(points_N_2: np.ndarray) -> list[list[float]]:
             p = np.asarray(points_N_2, dtype=float).reshape(-1, 2)
             cols = half_w + (p[:, 1] - center[1]) * scale
             rows = half_h - (p[:, 0] - center[0]) * scale
@@ -130,7 +134,7 @@ class SceneRenderer:
 
         return to_px
 
-    def _draw_rays(self, scene: Scene, reading: RangefinderReading, to_px) -> None:
+    def _draw_rays(self, scene: Scene, reading: RangefinderReading, to_px: _ToPixels) -> None:
         distances = np.asarray(reading.distances_m, dtype=float)
         angles = ray_angles(distances.shape[0]) + float(scene.heading_rad)
         ends = np.asarray(scene.position_m, dtype=float) + distances[:, None] * np.stack(
@@ -147,7 +151,7 @@ class SceneRenderer:
             else:
                 self._pygame.draw.line(self._surface, RAY_MISS_RGB, origin, end, 1)
 
-    def _draw_own_vessel(self, scene: Scene, to_px) -> None:
+    def _draw_own_vessel(self, scene: Scene, to_px: _ToPixels) -> None:
         self._pygame.draw.polygon(self._surface, OWN_VESSEL_RGB, to_px(scene.own_hull_m))
         (col, row) = to_px(scene.position_m)[0]
         psi = float(scene.heading_rad)

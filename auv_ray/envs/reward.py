@@ -42,6 +42,7 @@ Where the thesis text and gym-auv's code (fe7dbb9) differ, and what we do:
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ def reward_params(preset: str = DEFAULT_REWARD_PRESET, **overrides: float) -> di
     return params
 
 
-def validate_reward_params(params: dict) -> None:
+def validate_reward_params(params: dict[str, Any]) -> None:
     """Raise ``KeyError``/``ValueError`` naming the first missing, unknown or out-of-range key."""
     for key in params:
         if key not in REWARD_PARAM_RANGES:
@@ -139,7 +140,9 @@ def angular_weights(ray_angles_body_rad: np.ndarray, gamma_theta: float) -> np.n
     return 1.0 / (1.0 + gamma_theta * np.abs(np.asarray(ray_angles_body_rad, dtype=float)))
 
 
-def path_reward(params: dict, velocity_ned_mps, lookahead_unit_ned) -> float:
+def path_reward(
+    params: dict[str, float], velocity_ned_mps: np.ndarray, lookahead_unit_ned: np.ndarray
+) -> float:
     """r~_path of eqs. 3.11-3.12 (before lambda_ and reward_scale)."""
     along_mps = float(
         velocity_ned_mps[0] * lookahead_unit_ned[0] + velocity_ned_mps[1] * lookahead_unit_ned[1]
@@ -148,7 +151,9 @@ def path_reward(params: dict, velocity_ned_mps, lookahead_unit_ned) -> float:
     return r_path * params["negative_multiplier"] if r_path < 0.0 else r_path
 
 
-def colav_reward(params: dict, ray_angles_body_rad, reading: RangefinderReading) -> float:
+def colav_reward(
+    params: dict[str, float], ray_angles_body_rad: np.ndarray, reading: RangefinderReading
+) -> float:
     """r_colav of eq. 3.8 as coded in gym-auv (distance [m], negative), before lambda_, scale."""
     weights_R = angular_weights(ray_angles_body_rad, params["gamma_theta"])
     exponent_R = params["gamma_v_y"] * np.maximum(0.0, reading.radial_speed_mps) - params[
@@ -159,10 +164,10 @@ def colav_reward(params: dict, ray_angles_body_rad, reading: RangefinderReading)
 
 
 def los_colav_reward(
-    params: dict,
-    velocity_ned_mps,
-    lookahead_unit_ned,
-    ray_angles_body_rad,
+    params: dict[str, float],
+    velocity_ned_mps: np.ndarray,
+    lookahead_unit_ned: np.ndarray,
+    ray_angles_body_rad: np.ndarray,
     reading: RangefinderReading,
     collision: bool,
     reached_goal: bool,

@@ -40,7 +40,9 @@ def nearest_colour(images_T_H_W_3: np.ndarray, palette: Mapping[str, Sequence[in
 
 
 def exact_masks(
-    images_T_H_W_3: np.ndarray, palette: Mapping[str, Sequence[int]], classes=CLASSES
+    images_T_H_W_3: np.ndarray,
+    palette: Mapping[str, Sequence[int]],
+    classes: Sequence[str] = CLASSES,
 ) -> dict[str, np.ndarray]:
     """[T, H, W] bool per class: pixels whose colour is exactly the class's palette colour."""
     images = np.asarray(images_T_H_W_3)
@@ -48,7 +50,9 @@ def exact_masks(
 
 
 def predicted_masks(
-    images_T_H_W_3: np.ndarray, palette: Mapping[str, Sequence[int]], classes=CLASSES
+    images_T_H_W_3: np.ndarray,
+    palette: Mapping[str, Sequence[int]],
+    classes: Sequence[str] = CLASSES,
 ) -> dict[str, np.ndarray]:
     """[T, H, W] bool per class: pixels whose nearest palette colour is the class's."""
     nearest = nearest_colour(images_T_H_W_3, palette)

@@ -18,7 +18,9 @@ REWARD_TRANSFORMS = ("tanh", "identity")
 PRECISIONS = ("float32", "bfloat16")
 
 
-def _field(default, check: tuple, config_name: str | None = None, **kwargs):
+def _field(
+    default: Any, check: tuple[Any, ...], config_name: str | None = None, **kwargs: Any
+) -> Any:
     return dataclasses.field(
         default=default, metadata={"check": check, "config_name": config_name}, **kwargs
     )
@@ -36,7 +38,7 @@ class DreamerV2LossConfig:
     kl_free_avg: bool = _field(True, ("bool",))  # clamp after averaging over batch and time
     kl_scale: float = _field(1.0, ("min", 0.0))  # β, eq. 2 (DMC 1.0, Atari 0.1)
     # Per world-model term ("reward", "continue", observation keys); missing terms weigh 1.0.
-    loss_scales: dict = _field(None, ("scales",))
+    loss_scales: dict[str, float] = _field(None, ("scales",))
     actor_grad: str = _field("auto", ("choice", ACTOR_GRADS))  # ρ of eq. 6 ("auto": by space)
     actor_grad_mix: float = _field(0.1, ("range", 0.0, 1.0, True, True))  # dynamics weight, both
     actor_entropy: float = _field(2e-3, ("min", 0.0))  # η, eq. 6 (Atari 1e-3, DMC 1e-4)
@@ -82,7 +84,7 @@ def config_name(field_name: str) -> str:
     return FIELDS[field_name].metadata["config_name"] or field_name
 
 
-def check_value(check: tuple, value: Any) -> str | None:
+def check_value(check: tuple[Any, ...], value: Any) -> str | None:
     """What is wrong with ``value`` under ``check`` (a field's check, e.g. ``("bool",)``), or
     None."""
     kind = check[0]

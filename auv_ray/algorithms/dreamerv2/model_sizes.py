@@ -14,6 +14,7 @@ Any field can be overridden from a plain dict (``resolve_model_size``), e.g.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,7 +53,9 @@ class ModelSize:
     ray_depth: int = 8
 
 
-def _uniform(deter, hidden, stoch, classes, cnn_depth, units, layers) -> ModelSize:
+def _uniform(
+    deter: int, hidden: int, stoch: int, classes: int, cnn_depth: int, units: int, layers: int
+) -> ModelSize:
     return ModelSize(
         deter=deter,
         hidden=hidden,
@@ -83,7 +86,7 @@ PRESETS: dict[str, ModelSize] = {
 _INT_FIELDS = [f.name for f in dataclasses.fields(ModelSize) if f.name != "min_std"]
 
 
-def resolve_model_size(model_config: dict) -> ModelSize:
+def resolve_model_size(model_config: dict[str, Any]) -> ModelSize:
     """Preset named by ``model_config["model_size"]`` (default ``small``) with field overrides.
 
     Keys other than ``model_size`` and the :class:`ModelSize` fields are ignored here (the caller
