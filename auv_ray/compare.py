@@ -26,6 +26,7 @@ import sys
 import warnings
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,7 @@ CURVE_PANELS = (
     ("collision_rate", "collision rate"),
     ("episode_return", "episode return (raw)"),
 )
-PUBLISHED = {
+PUBLISHED: dict[str, dict[str, Any]] = {
     "thesis_dreamerv2": {
         "label": "published: Brudeli 2023 DreamerV2 at 1.3 M steps",
         "success_rate": 0.768,
@@ -164,11 +165,11 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
         entry["shown"] = "evaluation" if evaluations else "training"
         entry["evaluation"] = _evaluation_entry(evaluations) if evaluations else None
         algorithms[algorithm] = entry
-    trials = []
+    trial_rows = []
     for ts in groups.values():
         for t in ts:
             evaluation = _evaluation_of(t)
-            trials.append(
+            trial_rows.append(
                 {
                     "trial": t.name,
                     "algorithm": t.algorithm,
@@ -179,7 +180,7 @@ def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
                     "evaluation": _evaluation_entry([evaluation]) if evaluation else None,
                 }
             )
-    return {"algorithms": algorithms, "trials": trials, "published": PUBLISHED}
+    return {"algorithms": algorithms, "trials": trial_rows, "published": PUBLISHED}
 
 
 def _evaluation_of(trial: TrialCurves) -> TrialEvaluation | None:

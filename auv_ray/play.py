@@ -277,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown environment {args.env!r} ({error})", file=sys.stderr)
         return 2
     _, _ = env.reset(seed=args.seed)
-    window = PlayWindow(env.render().shape[:2], args.fps)
+    window = PlayWindow(np.asarray(env.render()).shape[:2], args.fps)
     if os.environ.get("SDL_VIDEODRIVER") == "dummy":
         logger.warning("SDL_VIDEODRIVER=dummy: no window will appear and the keyboard is not read")
     try:

@@ -11,7 +11,7 @@ Box actions are unsquashed from [-1, 1] to the env's bounds and clipped, like RL
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -19,6 +19,9 @@ import torch
 from ray.rllib.core.columns import Columns
 from ray.rllib.core.rl_module.rl_module import RLModule
 from ray.rllib.utils.spaces.space_utils import unsquash_action
+
+if TYPE_CHECKING:
+    from ray.rllib.core.rl_module.torch.torch_rl_module import TorchRLModule
 
 
 class ModulePolicy:
@@ -34,7 +37,7 @@ class ModulePolicy:
     @classmethod
     def from_checkpoint(cls, module_path: str | Path, action_space: gym.Space) -> ModulePolicy:
         module = RLModule.from_checkpoint(str(module_path))
-        module.eval()
+        cast("TorchRLModule", module).eval()  # the checkpoints hold torch modules
         return cls(module, action_space)
 
     def reset(self, seed: int) -> None:
@@ -80,7 +83,8 @@ def greedy_episodes(
     for seed in seeds:
         obs, _ = env.reset(seed=int(seed))
         policy.reset(int(seed))
-        done, total, info = False, 0.0, {}
+        done, total = False, 0.0
+        info: dict[str, Any] = {}
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(obs))
             total += float(reward)

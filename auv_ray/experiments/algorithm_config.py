@@ -8,13 +8,15 @@ the dotted key and the allowed names instead of surfacing deep inside RLlib.
 from __future__ import annotations
 
 import inspect
-from typing import Any
+from typing import Any, TypeVar
 
 from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
 
 from auv_ray.experiments.callbacks import EnvMetricsCallback
 from auv_ray.experiments.exact_resume import ExactResumeEnvRunner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
+
+_Config = TypeVar("_Config", bound=AlgorithmConfig)
 
 # Episodes over which the env runners' success/collision rates are averaged.
 METRICS_WINDOW_EPISODES = 100
@@ -52,12 +54,12 @@ def checked_section(
 
 
 def apply_plan(
-    config: AlgorithmConfig,
+    config: _Config,
     plan: ExperimentPlan,
     *,
     seed: Any,
     search_overrides: dict[str, Any] | None = None,
-) -> AlgorithmConfig:
+) -> _Config:
     """Apply the parts every algorithm shares: env, runners, learners, training, seed, callbacks.
 
     ``seed`` and the ``search_overrides`` values may be Tune search objects (``tune.grid_search``).

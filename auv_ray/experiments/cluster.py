@@ -6,6 +6,7 @@ An unreachable address fails fast: the GCS port is probed with a short socket ti
 
 from __future__ import annotations
 
+import logging
 import os
 import socket
 from typing import Any
@@ -30,7 +31,7 @@ class ClusterUnreachableError(ConnectionError):
     """The Ray address given cannot be reached (or refuses this client)."""
 
 
-def _refused_for_token(error: BaseException) -> bool:
+def _refused_for_token(error: BaseException | None) -> bool:
     """Whether ``error`` (or an error it was raised from) is Ray's token-authentication refusal."""
     from ray.exceptions import AuthenticationError
 
@@ -87,7 +88,7 @@ def start_ray(address: str | None, *, num_cpus: int | None = None) -> dict[str, 
         probe_address(address)
     if address:
         try:
-            ray.init(address=address, runtime_env=runtime_env, logging_level="WARNING")
+            ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING)
         except (ConnectionError, RuntimeError) as error:
             if not _refused_for_token(error):
                 raise
@@ -102,6 +103,6 @@ def start_ray(address: str | None, *, num_cpus: int | None = None) -> dict[str, 
             num_cpus=num_cpus,
             include_dashboard=False,
             runtime_env=runtime_env,
-            logging_level="WARNING",
+            logging_level=logging.WARNING,
         )
     return ray.cluster_resources()

@@ -222,7 +222,7 @@ def run_experiment(
     grid = tuner.fit()
     # A trial that met its stop criterion has ``done`` in its last result; after Ctrl-C Tune
     # reports the stopped trials as terminated too, so the status alone cannot tell.
-    results = list(grid)
+    results = [grid[i] for i in range(len(grid))]
     return ExperimentOutcome(
         algorithm=exp.algorithm,
         path=path,

@@ -19,7 +19,7 @@ from auv_ray.experiments.sweeps import SweepConfigError
 PROBE_BYTES = 64 * 1024  # enough to hit a full disk's last block, small enough to be instant
 PROBE_NAME = ".auv_ray_storage_probe"
 
-_CAUSES = {
+_CAUSES: dict[int | None, str] = {
     errno.ENOSPC: "the disk is full",
     errno.EDQUOT: "the disk quota is exceeded",
     errno.EROFS: "the filesystem is read-only",

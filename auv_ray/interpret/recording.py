@@ -173,7 +173,7 @@ class EpisodeRecorder:
         path_points_m: np.ndarray,
         label: str = "",
     ):
-        self._header = {
+        self._header: dict[str, Any] = {
             "env_id": env_id,
             "seed": seed,
             "env_config": env_config,
@@ -230,7 +230,7 @@ class EpisodeRecorder:
         """The finished episode (at least one step must have been recorded)."""
         if not self._rows["rewards"]:
             raise RuntimeError("an episode recording needs at least one step")
-        arrays = {name: np.asarray(values) for name, values in self._rows.items()}
+        arrays: dict[str, Any] = {name: np.asarray(values) for name, values in self._rows.items()}
         arrays["reward_terms"] = arrays["reward_terms"].reshape(len(arrays["rewards"]), -1)
         return EpisodeRecording(
             **self._header,

@@ -112,6 +112,8 @@ class DreamerV2Model(nn.Module):
             (RLlib ``debugging(seed=...)``) still gives the same result for the same seed.
     """
 
+    return_range_ema: torch.Tensor  # a buffer
+
     def __init__(self, observation_space: gym.Space, action_space: gym.Space, model_config: dict):
         super().__init__()
         unknown = set(model_config) - set(MODEL_CONFIG_KEYS)

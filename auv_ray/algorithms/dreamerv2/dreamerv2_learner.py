@@ -28,7 +28,7 @@ Per update (official ``common/tfutils.py::Optimizer``):
 from __future__ import annotations
 
 import logging
-from typing import Any
+from typing import Any, cast
 
 import torch
 from ray.rllib.core.learner.learner import ParamDict
@@ -123,7 +123,7 @@ class DreamerV2TorchLearner(TorchLearner):
         self.metrics.log_dict(
             {k: float(v.detach()) for k, v in metrics.items()}, key=module_id, window=1
         )
-        return sum(losses[name] for name in OPTIMIZER_NAMES)
+        return cast(torch.Tensor, sum(losses[name] for name in OPTIMIZER_NAMES))
 
     def compute_gradients(self, loss_per_module: dict, **kwargs) -> ParamDict:
         grads: ParamDict = {}

@@ -35,7 +35,7 @@ _kept = False
 def glibc_version() -> str | None:
     """``"2.36"`` for glibc, None for another C library or platform."""
     try:
-        name, version = os.confstr("CS_GNU_LIBC_VERSION").split()
+        name, version = (os.confstr("CS_GNU_LIBC_VERSION") or "").split()
     except (AttributeError, ValueError, OSError):
         return None
     return version if name == "glibc" else None

@@ -27,6 +27,7 @@ from collections.abc import Iterable
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 
 _INITIAL_ROWS = 64
 
@@ -34,7 +35,7 @@ _INITIAL_ROWS = 64
 class _GrowingArray:
     """A numpy array with amortised O(1) appends along axis 0."""
 
-    def __init__(self, item_shape: tuple[int, ...], dtype: np.dtype):
+    def __init__(self, item_shape: tuple[int, ...], dtype: npt.DTypeLike):
         self.data = np.zeros((_INITIAL_ROWS, *item_shape), dtype=dtype)
         self.size = 0
 
@@ -92,8 +93,13 @@ class DreamerReplayBuffer:
         self.action_space = action_space
         self.capacity = int(capacity)
         self._obs_is_dict = isinstance(observation_space, gym.spaces.Dict)
-        spaces = dict(observation_space.spaces) if self._obs_is_dict else {"": observation_space}
-        self._obs_specs = {k: (tuple(s.shape), s.dtype) for k, s in spaces.items()}
+        spaces = (
+            dict(observation_space.spaces)
+            if isinstance(observation_space, gym.spaces.Dict)
+            else {"": observation_space}
+        )
+        # Boxes (check_spaces): Space.shape is None only for spaces without a fixed shape
+        self._obs_specs = {k: (tuple(s.shape), s.dtype) for k, s in spaces.items()}  # type: ignore[arg-type]
         if isinstance(action_space, gym.spaces.Discrete):
             self._is_discrete = True
             self.action_dim = int(action_space.n)
@@ -137,8 +143,7 @@ class DreamerReplayBuffer:
         rewards = np.asarray(episode.get_rewards(), dtype=np.float32).reshape(-1)
         num_steps = len(rewards)
         stored = self._open.get(episode.id_)
-        continues = stored is not None and stored.next_t == episode.t_started
-        if continues:
+        if stored is not None and stored.next_t == episode.t_started:
             obs = {k: v[1:] for k, v in obs.items()}  # first obs repeats the previous chunk's last
             row_prev_actions, row_rewards = actions, rewards
         else:

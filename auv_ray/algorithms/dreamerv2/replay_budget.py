@@ -34,13 +34,14 @@ class ReplayMemoryError(ValueError):
 def _space_bytes(space: gym.Space) -> int:
     if isinstance(space, gym.spaces.Dict):
         return sum(_space_bytes(s) for s in space.spaces.values())
-    return int(np.prod(space.shape, dtype=np.int64)) * np.dtype(space.dtype).itemsize
+    # A Box (check_spaces): Space.shape is None only for spaces without a fixed shape
+    return int(np.prod(space.shape, dtype=np.int64)) * np.dtype(space.dtype).itemsize  # type: ignore[arg-type]
 
 
 def _action_width(action_space: gym.Space) -> int:
     if isinstance(action_space, gym.spaces.Discrete):
         return int(action_space.n)
-    return int(np.prod(action_space.shape, dtype=np.int64))
+    return int(np.prod(action_space.shape, dtype=np.int64))  # type: ignore[arg-type]
 
 
 def row_bytes(observation_space: gym.Space, action_space: gym.Space) -> int:

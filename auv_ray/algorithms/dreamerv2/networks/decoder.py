@@ -11,6 +11,7 @@ ELU MLP trunk shared by all vector and rangefinder keys and one linear output la
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import torch
 from torch import nn
@@ -82,12 +83,13 @@ class MultiDecoder(nn.Module):
         weight reshaped to ``[D, C·k·k]``; computing it as one GEMM gives the same result several
         times faster on CPU than the generic transposed-convolution kernel.
         """
-        first = self.cnn[0]
-        weight = first.weight  # [D, C, k, k]
+        cnn = cast(nn.Sequential, self.cnn)  # called only when there are image keys
+        first = cast(nn.ConvTranspose2d, cnn[0])
+        weight, bias = first.weight, cast(torch.Tensor, first.bias)  # [D, C, k, k], [C]
         channels, kernel = weight.shape[1], weight.shape[2]
         x = (x_N_D @ weight.reshape(weight.shape[0], -1)).view(-1, channels, kernel, kernel)
-        x = x + first.bias.view(1, channels, 1, 1)
-        return self.cnn[1:](x)
+        x = x + bias.view(1, channels, 1, 1)
+        return cnn[1:](x)
 
     def forward(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
         with record_function("dreamer/decoder"):
@@ -95,7 +97,7 @@ class MultiDecoder(nn.Module):
 
     def _decode(self, features: torch.Tensor) -> dict[str, torch.Tensor]:
         out: dict[str, torch.Tensor] = {}
-        if self.cnn is not None:
+        if self.cnn is not None and self.cnn_in is not None:
             image_NCHW = self._deconv_from_vector(self.cnn_in(features))
             sizes = [self.shapes[k][2] for k in self.image_keys]
             for key, part in zip(self.image_keys, image_NCHW.split(sizes, dim=1), strict=True):

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import torch
 import torch.nn.functional as F
@@ -66,7 +67,7 @@ def scalar_heads(heads: Sequence[ScalarHead], features: torch.Tensor) -> list[to
     Same values to float rounding as the separate heads, and the same gradients into the
     features and into every head's parameters (frozen heads get none).
     """
-    firsts = [head.net.net[0] for head in heads]
+    firsts = [cast(nn.Linear, head.net.net[0]) for head in heads]
     if len(heads) < 2 or any(len(head.net.net) < 3 for head in heads):
         return [head(features) for head in heads]
     with record_function("dreamer/heads"):

@@ -35,6 +35,8 @@ class LayerNormGRUCell(nn.Module):
     this is the same sum in another order, and β's gradient is the same).
     """
 
+    norm_shift: torch.Tensor  # a buffer
+
     def __init__(self, input_dim: int, deter: int, update_bias: float = -1.0):
         super().__init__()
         self.deter = deter
