@@ -16,7 +16,7 @@ export WANDB_MODE ?= disabled
 export RAY_AUTH_MODE ?= token
 export RAY_USAGE_STATS_ENABLED ?= 0
 
-.PHONY: venv test test-fast test-slow run lint benchmarks clean
+.PHONY: venv test test-fast test-slow run lint typecheck benchmarks clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -46,9 +46,14 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff format --check $(LINT_PATHS)
 	$(BIN)/python -m ruff check $(LINT_PATHS)
 
+## Types: mypy over the package, strict for the env and the public settings ([tool.mypy] in
+## pyproject.toml says which modules are checked how and why).
+typecheck: $(STAMP)
+	$(BIN)/python -m mypy auv_ray
+
 benchmarks: $(STAMP)
 	$(BIN)/python benchmarks/env_step.py
 	$(BIN)/python benchmarks/dreamer_update.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache
