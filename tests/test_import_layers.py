@@ -1,6 +1,7 @@
 """The import layers, read from the source (imports inside functions included).
 
-    envs, algorithms         leaves: import only themselves (ray and torch never in envs)
+    config_rules             the value rules every layer may use; imports nothing of auv_ray
+    envs, algorithms         leaves: import only themselves and config_rules (no ray, torch in envs)
     experiments              glue of envs, algorithms and Ray; never evaluation or the tools
     evaluation               checkpoints, rollouts, reports on top of experiments
     interpret                tools that also read evaluation's reports; never a CLI
@@ -20,18 +21,20 @@ import auv_ray
 
 PACKAGE_ROOT = Path(auv_ray.__file__).parent
 PACKAGES = ("envs", "algorithms", "experiments", "evaluation", "interpret")
+RULES = "config_rules"  # a module of the top level that is a layer of its own
 CLI = "cli"
 # Layer -> the auv_ray layers it may import (itself always).
 ALLOWED = {
+    RULES: set(),
     "auv_ray": {"envs"},
-    "envs": set(),
-    "algorithms": set(),
-    "experiments": {"envs", "algorithms"},
-    "evaluation": {"envs", "algorithms", "experiments"},
-    "interpret": {"envs", "algorithms", "experiments", "evaluation"},
-    CLI: {"auv_ray", *PACKAGES},
+    "envs": {RULES},
+    "algorithms": {RULES},
+    "experiments": {RULES, "envs", "algorithms"},
+    "evaluation": {RULES, "envs", "algorithms", "experiments"},
+    "interpret": {RULES, "envs", "algorithms", "experiments", "evaluation"},
+    CLI: {RULES, "auv_ray", *PACKAGES},
 }
-FORBIDDEN_THIRD_PARTY = {"envs": {"ray", "torch"}}
+FORBIDDEN_THIRD_PARTY = {"envs": {"ray", "torch"}, RULES: {"ray", "torch", "numpy", "yaml"}}
 
 
 def module_name(path: Path) -> str:
@@ -43,6 +46,8 @@ def layer_of(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "auv_ray"
+    if parts[1] == RULES:
+        return RULES
     return parts[1] if parts[1] in PACKAGES else CLI
 
 
@@ -117,7 +122,7 @@ def test_every_layer_imports_only_the_layers_below_it():
     assert not violations, "layer violations:\n" + "\n".join(violations)
 
 
-def test_envs_import_neither_ray_nor_torch():
+def test_envs_import_neither_ray_nor_torch_and_the_rules_nothing_heavy():
     violations = [
         f"{module} imports {name}"
         for module, imports in import_table().items()

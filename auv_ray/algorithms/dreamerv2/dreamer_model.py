@@ -64,6 +64,8 @@ from auv_ray.algorithms.dreamerv2.distributions import OneHotStraightThrough
 from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, resolve_model_size
 from auv_ray.algorithms.dreamerv2.networks.heads import Actor, ScalarHead, scalar_heads
+from auv_ray.algorithms.dreamerv2.settings import SETTINGS
+from auv_ray.algorithms.dreamerv2.spaces import resolve_actor_grad
 from auv_ray.algorithms.dreamerv2.world_model import WorldModel, frozen
 
 SINGLE_OBS_KEY = "obs"
@@ -107,9 +109,9 @@ class DreamerV2Model(nn.Module):
         observation_space: Box (1-D or HWC image) or Dict of such Boxes.
         action_space: 1-D Box (actions normalised to [−1, 1]) or Discrete.
         model_config: ``{"model_size": "nano" | "small" | "thesis", <ModelSize field>: value,
-            "seed": int or None, "expl_noise": float (default 0.0)}``. With ``seed`` None (the
-            default) the seed is drawn from the global torch RNG, so a globally seeded process
-            (RLlib ``debugging(seed=...)``) still gives the same result for the same seed.
+            "seed": int or None, "expl_noise": float (default: its setting's)}``. With ``seed``
+            None (the default) the seed is drawn from the global torch RNG, so a globally seeded
+            process (RLlib ``debugging(seed=...)``) still gives the same result for the same seed.
     """
 
     def __init__(self, observation_space: gym.Space, action_space: gym.Space, model_config: dict):
@@ -131,11 +133,12 @@ class DreamerV2Model(nn.Module):
             raise ValueError(
                 f"action space {action_space} is not supported; use a 1-D Box or Discrete"
             )
-        self.expl_noise = float(model_config.get("expl_noise", 0.0))
-        if not 0.0 <= self.expl_noise <= 1.0:
-            raise ValueError(
-                f"model_config['expl_noise'] must lie in [0, 1], got {self.expl_noise}"
-            )
+        self.action_space = action_space
+        expl_noise = SETTINGS["expl_noise"]
+        self.expl_noise = model_config.get("expl_noise", expl_noise.default)
+        problem = expl_noise.rule.problem(self.expl_noise)
+        if problem:
+            raise ValueError(f"model_config['expl_noise'] {problem}, got {self.expl_noise!r}")
         seed = model_config.get("seed")
         if seed is None:
             # Derived from the global torch RNG, which RLlib seeds from `debugging(seed=...)`.
@@ -385,11 +388,6 @@ class DreamerV2Model(nn.Module):
         losses = {"world_model": wm_loss, "actor": actor_loss, "critic": critic_loss}
         return losses, {key: value.detach() for key, value in metrics.items()}
 
-    def _resolve_actor_grad(self, actor_grad: str) -> str:
-        if actor_grad == "auto":
-            return "reinforce" if self.is_discrete else "dynamics"
-        return actor_grad
-
     def _behaviour_losses(
         self,
         start: dict[str, torch.Tensor],
@@ -400,7 +398,7 @@ class DreamerV2Model(nn.Module):
         """Actor and critic losses from an H-step imagination out of the (detached) start states
         ``[N, ...]``; ``start_is_terminated_N`` sets disc_0 (official ``ActorCritic.train``)."""
         gamma = cfg.gamma
-        actor_grad = self._resolve_actor_grad(cfg.actor_grad)
+        actor_grad = resolve_actor_grad(cfg.actor_grad, self.action_space)
 
         # Only the dynamics objective backpropagates through imagined actions; for pure
         # REINFORCE the rollout is built without a graph (the world model is frozen anyway).

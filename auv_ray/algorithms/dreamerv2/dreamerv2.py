@@ -15,6 +15,7 @@ runs the loop of the official ``train.py``:
 
 from __future__ import annotations
 
+import inspect
 import logging
 import math
 from typing import Any
@@ -37,23 +38,20 @@ from ray.rllib.utils.metrics import (
 )
 
 from auv_ray.algorithms.dreamerv2.connectors import AddIsFirstToBatch
-from auv_ray.algorithms.dreamerv2.loss_config import (
-    FIELD_NAMES as LOSS_FIELD_NAMES,
-)
-from auv_ray.algorithms.dreamerv2.loss_config import (
-    DreamerV2LossConfig,
-    check_value,
-    config_name,
-    loss_config_errors,
-)
-from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS, PRESETS
+from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
+from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS
 from auv_ray.algorithms.dreamerv2.replay import DreamerReplayBuffer
 from auv_ray.algorithms.dreamerv2.replay_budget import available_memory_bytes, check_replay_memory
+from auv_ray.algorithms.dreamerv2.settings import (
+    DEFAULT_TRAIN_EVERY,
+    LOSS_SETTINGS,
+    SETTINGS,
+    setting_errors,
+)
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces
 
 logger = logging.getLogger(__name__)
 
-MODEL_SIZES = tuple(PRESETS)
 _COUNTER_KEYS = (
     "prefill_env_steps",
     "regular_env_steps",
@@ -62,26 +60,6 @@ _COUNTER_KEYS = (
     "pretrain_updates",
 )
 _ALGO_STATE_KEY = "dreamerv2"
-
-
-#: A number > 0 (as the loss config's ``return_norm_limit``).
-_POSITIVE = ("range", 0.0, float("inf"), False, False)
-
-#: Settings outside the loss config, each with its check in the loss config's terms
-#: (:func:`check_value`).
-_SETTING_CHECKS = (
-    ("expl_noise", ("range", 0.0, 1.0, True, True)),
-    ("batch_size_B", ("int", 1)),
-    ("batch_length_L", ("int", 2)),
-    ("adam_eps", _POSITIVE),
-    ("grad_clip_norm", _POSITIVE),
-    ("weight_decay", ("range", 0.0, 1.0, True, False)),
-    ("slow_critic_update", ("int", 1)),
-    ("max_consecutive_nonfinite", ("int", 0)),
-    ("train_steps", ("int", 1)),
-    ("pretrain_updates", ("int", 0)),
-    ("keep_freed_memory", ("bool",)),
-)
 
 
 class DreamerV2Config(AlgorithmConfig):
@@ -100,77 +78,8 @@ class DreamerV2Config(AlgorithmConfig):
 
     def __init__(self, algo_class=None):
         super().__init__(algo_class=algo_class or DreamerV2)
-        # Model.
-        self.model_size = "small"  # "nano" (tests) | "small" (CPU) | "thesis" (≈18 M params)
-        self.model_overrides: dict = {}  # preset fields to override, e.g. {"deter": 64}
-        self.expl_noise = 0.0  # official expl_noise 0.0: exploration by the actor's entropy only
-        # Replayed sequences, official configs.yaml: dataset {batch: 16, length: 50}
-        # (paper D.1: B = L = 50).
-        self.batch_size_B = 16
-        self.batch_length_L = 50
-        self.horizon_H = 15  # imagination horizon H (paper §2.2, Table D.1)
-        # Returns, eq. 4/5 of the paper: γ 0.99 (D.1 and thesis Table 3.7: 0.995), λ 0.95.
-        self.gamma = 0.99
-        self.lambda_ = 0.95
-        # KL balancing, paper eq. 2 / Alg. 2: α = 0.8 on KL(sg(q) || p); β scale 1.0 (D.1 Atari:
-        # 0.1); free nats 1.0 after averaging (DMC and thesis Table 3.7; Atari default 0.0).
-        self.kl_balance = 0.8
-        self.kl_scale = 1.0
-        self.kl_free_nats = 1.0
-        self.kl_free_avg = True
-        # Per-head world-model loss scales (per obs key too, e.g. {"image": 1.0}); Atari uses
-        # continue 5.0.
-        self.loss_scales: dict = {}  # missing terms weigh 1.0
-        self.pred_continue = (
-            True  # discount head (official `pred_discount`); False uses γ everywhere
-        )
-        self.reward_transform = "tanh"  # thesis eq. 3.14, official clip_rewards: tanh
-        # Actor, paper eq. 6: ρ: "auto" = reinforce for Discrete, dynamics for Box (official
-        # agent.py); actor_grad_mix = dynamics weight of "both"; entropy η 2e-3 (Atari 1e-3,
-        # continuous control 1e-4).
-        self.actor_grad = "auto"
-        self.actor_grad_mix = 0.1
-        self.actor_entropy = 2e-3
-        # DreamerV3 return normalisation (Hafner et al. 2023, eq. 7), not part of DreamerV2:
-        # off by default. The actor's returns are divided by max(limit, S), S an EMA with
-        # `return_norm_decay` of the λ-returns' 5th–95th percentile range.
-        self.return_normalization = False
-        self.return_norm_decay = 0.99
-        self.return_norm_limit = 1.0
-        # Compute precision of the update: "float32", or "bfloat16" mixed precision (matrix
-        # products in bfloat16, everything else float32; fast on CPUs with AMX or AVX-512 BF16
-        # and on GPUs).
-        self.precision = "float32"
-        # Optimisers, official `common/tfutils.py`: Adam ε 1e-5, global-norm clip 100 each,
-        # decoupled weight decay 1e-6; lrs 1e-4 / 8e-5 / 2e-4 (D.1 Atari: 2e-4 / 4e-5 / 1e-4;
-        # thesis: 1e-5 all).
-        self.world_model_lr = 1e-4
-        self.actor_lr = 8e-5
-        self.critic_lr = 2e-4
-        self.adam_eps = 1e-5
-        self.grad_clip_norm = 100.0
-        self.weight_decay = 1e-6
-        self.slow_critic_update = 100  # hard copy every 100 updates (paper §2.2)
-        self.max_consecutive_nonfinite = 10
-        # Schedule, official `train.py`: prefill 10000 random steps (thesis 50000), then one
-        # update every train_every = 5 env steps (thesis 10). training_ratio (replayed rows per
-        # env step) replaces train_every when set; setting both is an error.
-        self.prefill_steps = 10_000
-        # Official `pretrain`: gradient updates right after prefill (defaults 1, DMC 100); they
-        # are extra and owe nothing to the schedule.
-        self.pretrain_updates = 1
-        self.training_ratio: float | None = None
-        self.train_every: int | None = None
-        self.train_steps = 1
-        # Replay: FIFO capacity in rows (official 2e6; a 64×64×3 image row is 12 KiB).
-        self.replay_capacity = 1_000_000
-        self.replay_memory_check = True  # refuse capacities whose rows exceed the memory limit
-        self.store_replay_in_checkpoint = False
-        self.torch_num_threads: int | None = 1  # 2-core machines: see notes on oversubscription
-        # The learner's process keeps the memory that freed tensors leave for the next update
-        # instead of returning it to the kernel (glibc only; `heap_memory.py`): no page faults
-        # on fresh pages in every update.
-        self.keep_freed_memory = True
+        for name, setting in SETTINGS.items():
+            setattr(self, name, setting.fresh_default())
         # RLlib settings that Dreamer fixes or defaults differently.
         self.lr = None
         self.train_batch_size = None
@@ -184,63 +93,35 @@ class DreamerV2Config(AlgorithmConfig):
         """``("ratio", training_ratio)`` or ``("every", train_every)`` (default: every 5)."""
         if self.training_ratio is not None:
             return "ratio", float(self.training_ratio)
-        return "every", float(self.train_every if self.train_every is not None else 5)
+        every = self.train_every if self.train_every is not None else DEFAULT_TRAIN_EVERY
+        return "every", float(every)
 
-    def training(
-        self,
-        *,
-        model_size: str = NotProvided,
-        model_overrides: dict = NotProvided,
-        expl_noise: float = NotProvided,
-        batch_size_B: int = NotProvided,
-        batch_length_L: int = NotProvided,
-        horizon_H: int = NotProvided,
-        lambda_: float = NotProvided,
-        kl_balance: float = NotProvided,
-        kl_scale: float = NotProvided,
-        kl_free_nats: float = NotProvided,
-        kl_free_avg: bool = NotProvided,
-        loss_scales: dict = NotProvided,
-        pred_continue: bool = NotProvided,
-        reward_transform: str = NotProvided,
-        actor_grad: str = NotProvided,
-        actor_grad_mix: float = NotProvided,
-        actor_entropy: float = NotProvided,
-        return_normalization: bool = NotProvided,
-        return_norm_decay: float = NotProvided,
-        return_norm_limit: float = NotProvided,
-        precision: str = NotProvided,
-        world_model_lr: float = NotProvided,
-        actor_lr: float = NotProvided,
-        critic_lr: float = NotProvided,
-        adam_eps: float = NotProvided,
-        grad_clip_norm: float = NotProvided,
-        weight_decay: float = NotProvided,
-        slow_critic_update: int = NotProvided,
-        max_consecutive_nonfinite: int = NotProvided,
-        prefill_steps: int = NotProvided,
-        pretrain_updates: int = NotProvided,
-        training_ratio: float | None = NotProvided,
-        train_every: int | None = NotProvided,
-        train_steps: int = NotProvided,
-        replay_capacity: int = NotProvided,
-        replay_memory_check: bool = NotProvided,
-        store_replay_in_checkpoint: bool = NotProvided,
-        torch_num_threads: int | None = NotProvided,
-        keep_freed_memory: bool = NotProvided,
-        **kwargs,
-    ) -> DreamerV2Config:
-        """Sets DreamerV2 hyperparameters; ``gamma`` and other RLlib keys pass through."""
+    def training(self, **kwargs) -> DreamerV2Config:
+        """Sets DreamerV2 hyperparameters (the keywords of ``SETTINGS``); other keywords go to
+        RLlib's ``AlgorithmConfig.training``."""
+        ours = {k: kwargs.pop(k) for k in list(kwargs) if k in SETTINGS}
         super().training(**kwargs)
-        given = {k: v for k, v in locals().items() if k not in ("self", "kwargs", "__class__")}
-        for key, value in given.items():
+        for key, value in ours.items():
             if value is not NotProvided:
                 setattr(self, key, value)
         return self
 
+    # The keywords, one per setting, as a signature (help(), and the sweep files' key checks).
+    training.__signature__ = inspect.Signature(
+        [
+            inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+            *(
+                inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=NotProvided)
+                for name in SETTINGS
+            ),
+            inspect.Parameter("kwargs", inspect.Parameter.VAR_KEYWORD),
+        ],
+        return_annotation="DreamerV2Config",
+    )
+
     def _loss_values(self) -> dict:
         """The loss fields as set on this config ("auto" actor_grad stays unresolved)."""
-        return {name: getattr(self, config_name(name)) for name in LOSS_FIELD_NAMES}
+        return {field: getattr(self, name) for field, name in LOSS_SETTINGS.items()}
 
     def loss_config(self) -> DreamerV2LossConfig:
         """The typed loss hyperparameters (raises ``ValueError`` naming a bad setting)."""
@@ -254,12 +135,7 @@ class DreamerV2Config(AlgorithmConfig):
 
     def _dreamer_errors(self) -> list[str]:
         """Every incoherent DreamerV2 setting, each named with what is allowed."""
-        errors = loss_config_errors(self._loss_values())
-        for name, check in _SETTING_CHECKS:
-            value = getattr(self, name)
-            problem = check_value(check, value)
-            if problem:
-                errors.append(f"{name}={value!r} {problem}")
+        errors = setting_errors({name: getattr(self, name) for name in SETTINGS})
         for check in (
             self._model_errors,
             self._schedule_errors,
@@ -270,10 +146,8 @@ class DreamerV2Config(AlgorithmConfig):
         return errors
 
     def _model_errors(self) -> list[str]:
-        if self.model_size not in MODEL_SIZES:
-            return [f"model_size={self.model_size!r} is unknown; allowed: {', '.join(MODEL_SIZES)}"]
         if not isinstance(self.model_overrides, dict):
-            return ["model_overrides must be a dict of preset fields"]
+            return []  # reported by setting_errors
         unknown = sorted(set(self.model_overrides) - set(MODEL_SIZE_FIELDS))
         if unknown:
             return [
@@ -283,29 +157,17 @@ class DreamerV2Config(AlgorithmConfig):
         return []
 
     def _schedule_errors(self) -> list[str]:
-        errors = []
         if self.training_ratio is not None and self.train_every is not None:
-            errors.append(
+            return [
                 f"training_ratio={self.training_ratio} and train_every={self.train_every} are "
                 "both set; set one of them (the other None)"
-            )
-        for name, check in (("training_ratio", _POSITIVE), ("train_every", ("int", 1))):
-            value = getattr(self, name)
-            problem = None if value is None else check_value(check, value)
-            if problem:
-                errors.append(f"{name}={value!r} {problem}")
-        for name in ("world_model_lr", "actor_lr", "critic_lr"):
-            value = getattr(self, name)
-            is_schedule = isinstance(value, list | tuple)  # an RLlib lr schedule
-            if not is_schedule and check_value(_POSITIVE, value):
-                errors.append(f"{name}={value!r} must be > 0 (or an RLlib lr schedule)")
-        return errors
+            ]
+        return []
 
     def _batch_errors(self) -> list[str]:
-        if check_value(("int", 1), self.batch_size_B) or check_value(
-            ("int", 2), self.batch_length_L
-        ):
-            return []  # reported by _SETTING_CHECKS
+        counts = ("batch_size_B", "batch_length_L", "prefill_steps", "replay_capacity")
+        if setting_errors({name: getattr(self, name) for name in counts}):
+            return []  # reported by setting_errors
         rows = self.batch_size_B * self.batch_length_L
         errors = []
         if self.prefill_steps < rows:

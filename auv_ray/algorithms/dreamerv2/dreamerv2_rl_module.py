@@ -30,11 +30,13 @@ from ray.rllib.core.rl_module.torch.torch_rl_module import TorchRLModule
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
 from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.model_sizes import MODEL_SIZE_FIELDS
-from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
+from auv_ray.algorithms.dreamerv2.spaces import check_spaces
 
 _OBS_PREFIX = Columns.OBS + "/"
 _RNG_STATE_KEY = "_rng_state"
 _TRAIN_KEYS = ("prev_actions", "rewards", "is_first", "is_terminated")
+# What DreamerV2Config._model_config_auto_includes puts in the model_config.
+_CONFIG_KEYS = ("model_size", "model_overrides", "seed", "expl_noise", "dreamer_loss")
 
 
 class DreamerV2TorchRLModule(TorchRLModule):
@@ -47,24 +49,25 @@ class DreamerV2TorchRLModule(TorchRLModule):
         if errors:
             raise ValueError("DreamerV2TorchRLModule: " + "; ".join(errors))
         config = dict(self.model_config or {})
+        missing = [key for key in _CONFIG_KEYS if key not in config]
+        if missing:
+            raise ValueError(
+                f"DreamerV2TorchRLModule: model_config lacks {missing}; build the module through "
+                "DreamerV2Config, whose settings fill them"
+            )
         # Preset fields may come as top-level model_config keys (``config.rl_module(model_config=
         # {"deter": 64})``) or in DreamerV2Config.model_overrides; the latter win.
         overrides = {k: v for k, v in config.items() if k in MODEL_SIZE_FIELDS}
-        overrides.update(config.get("model_overrides", {}))
+        overrides.update(config["model_overrides"])
         model_config = {
-            "model_size": config.get("model_size", "small"),
+            "model_size": config["model_size"],
             **overrides,
-            "seed": config.get("seed"),
-            "expl_noise": float(config.get("expl_noise", 0.0)),
+            "seed": config["seed"],
+            "expl_noise": float(config["expl_noise"]),
         }
         self.model = DreamerV2Model(self.observation_space, self.action_space, model_config)
-        loss_values = config.get("dreamer_loss")
-        self.loss_config: DreamerV2LossConfig | None = None
-        if loss_values is not None:
-            loss_config = DreamerV2LossConfig.from_mapping(loss_values)
-            self.loss_config = loss_config.with_actor_grad(
-                resolve_actor_grad(loss_config.actor_grad, self.action_space)
-            )
+        # Typed once here; "auto" actor_grad stays "auto" (the model resolves it by its space).
+        self.loss_config = DreamerV2LossConfig.from_mapping(config["dreamer_loss"])
         self._obs_is_dict = isinstance(self.observation_space, gym.spaces.Dict)
 
     def reseed(self, seed: int) -> None:
@@ -99,11 +102,6 @@ class DreamerV2TorchRLModule(TorchRLModule):
         return self._act(batch, explore=True)
 
     def _forward_train(self, batch: dict[str, Any], **kwargs) -> dict[str, Any]:
-        if self.loss_config is None:
-            raise ValueError(
-                "DreamerV2TorchRLModule has no 'dreamer_loss' in its model_config; "
-                "build it through DreamerV2Config to train"
-            )
         losses, metrics = self.model.compute_losses(self._train_batch(batch), self.loss_config)
         return {"losses": losses, "metrics": metrics}
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from auv_ray.config_rules import POSITIVE_INT
+
 
 @dataclasses.dataclass(frozen=True)
 class ModelSize:
@@ -80,16 +82,18 @@ PRESETS: dict[str, ModelSize] = {
     ),
 }
 
+DEFAULT_MODEL_SIZE = "small"  # DreamerV2Config's model_size default (settings.SETTINGS)
 _INT_FIELDS = [f.name for f in dataclasses.fields(ModelSize) if f.name != "min_std"]
 
 
 def resolve_model_size(model_config: dict) -> ModelSize:
-    """Preset named by ``model_config["model_size"]`` (default ``small``) with field overrides.
+    """Preset named by ``model_config["model_size"]`` (default :data:`DEFAULT_MODEL_SIZE`) with
+    field overrides.
 
     Keys other than ``model_size`` and the :class:`ModelSize` fields are ignored here (the caller
     validates its own keys).
     """
-    name = model_config.get("model_size", "small")
+    name = model_config.get("model_size", DEFAULT_MODEL_SIZE)
     if name not in PRESETS:
         raise ValueError(f"model_size must be one of {sorted(PRESETS)}, got {name!r}")
     overrides = {k: v for k, v in model_config.items() if k in _INT_FIELDS or k == "min_std"}
@@ -99,7 +103,7 @@ def resolve_model_size(model_config: dict) -> ModelSize:
                 raise ValueError(
                     f"model_config['min_std'] must be a positive number, got {value!r}"
                 )
-        elif not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+        elif not POSITIVE_INT.contains(value):
             if key == "ray_depth" and value == 0:
                 continue  # flatten the rays into the vector MLP
             raise ValueError(f"model_config[{key!r}] must be a positive integer, got {value!r}")

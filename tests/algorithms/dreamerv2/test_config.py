@@ -1,13 +1,16 @@
 """DreamerV2Config: builder, schedule, and validate() messages that name the bad setting."""
 
 import dataclasses
+import inspect
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 
-from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config
+from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config, DreamerV2TorchRLModule
 from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
+from auv_ray.algorithms.dreamerv2.settings import LOSS_SETTINGS, SETTINGS
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
 
@@ -56,8 +59,11 @@ def test_loss_config_and_model_config_reach_the_module():
             "default_policy": (gym.spaces.Box(-1, 1, (3,), np.float32), gym.spaces.Box(-1, 1, (2,)))
         },
     ).build()
-    # The module types the config once and resolves "auto" by its (Box) action space.
-    assert module.loss_config == dataclasses.replace(loss_config, actor_grad="dynamics")
+    # The module types the config once; the model resolves "auto" by its (Box) action space.
+    assert module.loss_config == loss_config
+    assert resolve_actor_grad(module.loss_config.actor_grad, module.model.action_space) == (
+        "dynamics"
+    )
 
 
 def test_loss_config_defaults_are_the_official_dreamerv2_values():
@@ -74,13 +80,13 @@ def test_loss_config_defaults_are_the_official_dreamerv2_values():
 @pytest.mark.parametrize(
     ("overrides", "fragment"),
     [
-        ({"kl_balance": 2.0}, "kl_balance=2.0 must lie in [0, 1]"),
-        ({"horizon": 1}, "horizon_H=1 must be an int >= 2"),
-        ({"return_norm_decay": 1.0}, "return_norm_decay=1.0 must lie in [0, 1)"),
-        ({"return_norm_limit": 0.0}, "return_norm_limit=0.0 must lie in (0, inf)"),
-        ({"pred_continue": 1}, "pred_continue=1 must be True or False"),
-        ({"actor_grad": "up"}, "actor_grad='up' is unknown"),
-        ({"precision": "float16"}, "precision='float16' is unknown; allowed: float32, bfloat16"),
+        ({"kl_balance": 2.0}, "kl_balance=2.0 must be a number in [0, 1]"),
+        ({"horizon": 1}, "horizon_H=1 must be an integer >= 2"),
+        ({"return_norm_decay": 1.0}, "return_norm_decay=1.0 must be a number in [0, 1)"),
+        ({"return_norm_limit": 0.0}, "return_norm_limit=0.0 must be a number > 0"),
+        ({"pred_continue": 1}, "pred_continue=1 must be true or false"),
+        ({"actor_grad": "up"}, "actor_grad='up' must be one of auto, dynamics, reinforce, both"),
+        ({"precision": "float16"}, "precision='float16' must be one of float32, bfloat16"),
     ],
 )
 def test_loss_config_range_checks_name_the_setting(overrides, fragment):
@@ -119,11 +125,11 @@ def test_loss_config_from_mapping_rejects_unknown_keys():
         ({"pretrain_updates": -1}, "pretrain_updates=-1"),
         ({"return_norm_decay": 1.5}, "return_norm_decay=1.5"),
         ({"expl_noise": 2.0}, "expl_noise=2.0"),
-        ({"keep_freed_memory": "yes"}, "keep_freed_memory='yes' must be True or False"),
+        ({"keep_freed_memory": "yes"}, "keep_freed_memory='yes' must be true or false"),
         ({"training_ratio": "high"}, "training_ratio='high' must be a number"),
-        ({"train_every": 2.5}, "train_every=2.5 must be an int >= 1"),
-        ({"batch_size_B": True}, "batch_size_B=True must be an int >= 1"),
-        ({"adam_eps": 0.0}, "adam_eps=0.0 must lie in (0, inf)"),
+        ({"train_every": 2.5}, "train_every=2.5 must be an integer >= 1 or null"),
+        ({"batch_size_B": True}, "batch_size_B=True must be an integer >= 1"),
+        ({"adam_eps": 0.0}, "adam_eps=0.0 must be a number > 0"),
         ({"expl_noise": "none"}, "expl_noise='none' must be a number"),
     ],
 )
@@ -169,3 +175,34 @@ def test_space_checks():
     assert resolve_actor_grad("auto", gym.spaces.Discrete(2)) == "reinforce"
     assert resolve_actor_grad("auto", box) == "dynamics"
     assert resolve_actor_grad("both", box) == "both"
+
+
+def test_every_setting_is_a_config_attribute_and_a_training_keyword_with_its_default():
+    config = DreamerV2Config()
+    keywords = inspect.signature(DreamerV2Config.training).parameters
+    for name, setting in SETTINGS.items():
+        assert getattr(config, name) == setting.default, name
+        assert keywords[name].kind is inspect.Parameter.KEYWORD_ONLY, name
+    # A dict default is the config's own, not the table's.
+    config.training(loss_scales={"reward": 2.0})
+    assert SETTINGS["loss_scales"].default == {} and DreamerV2Config().loss_scales == {}
+
+
+def test_the_loss_config_fields_are_exactly_the_loss_settings():
+    fields = {f.name for f in dataclasses.fields(DreamerV2LossConfig)}
+    assert fields == set(LOSS_SETTINGS)
+    assert LOSS_SETTINGS["horizon"] == "horizon_H"
+    for field, name in LOSS_SETTINGS.items():
+        assert getattr(DreamerV2LossConfig(), field) == SETTINGS[name].default
+
+
+def test_the_module_refuses_a_model_config_without_the_settings():
+    spec = RLModuleSpec(
+        module_class=DreamerV2TorchRLModule,
+        observation_space=gym.spaces.Box(-1, 1, (3,), np.float32),
+        action_space=gym.spaces.Box(-1, 1, (2,)),
+        model_config={"model_size": "nano"},
+        catalog_class=None,
+    )
+    with pytest.raises(ValueError, match=r"model_config lacks \['model_overrides', 'seed'"):
+        spec.build()
