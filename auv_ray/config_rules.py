@@ -137,6 +137,30 @@ class Weights:
         return None if ok else f"must be {self.allowed()}"
 
 
+@dataclass(frozen=True)
+class OrSchedule:
+    """A value that ``rule`` allows, or a schedule of them: a list of ``[step, value]`` pairs
+    (RLlib's form for learning rates and coefficients that change during training)."""
+
+    rule: Rule
+
+    def allowed(self) -> str:
+        return f"{self.rule.allowed()}, or a list of [step, value] pairs of such values"
+
+    def problem(self, value: Any) -> str | None:
+        if isinstance(value, list | tuple) and value:
+            ok = all(
+                isinstance(pair, list | tuple)
+                and len(pair) == 2
+                and is_int(pair[0])
+                and self.rule.problem(pair[1]) is None
+                for pair in value
+            )
+        else:
+            ok = self.rule.problem(value) is None
+        return None if ok else f"must be {self.allowed()}"
+
+
 #: Common ranges.
 POSITIVE = Range(low=0.0, low_open=True)
 NON_NEGATIVE = Range(low=0.0)

@@ -114,7 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(given)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    from auv_ray.experiments import cluster, sweeps
+    from auv_ray.experiments import cluster, sweeps, value_checks
     from auv_ray.experiments.threads import torch_threads
 
     try:
@@ -132,7 +132,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             max_concurrent_trials=args.max_concurrent_trials,
             storage_path=args.storage_path,
         )
-        if not args.dry_run:  # before Ray starts: a bad path fails in one line, not hours later
+        # Before Ray starts or anything is written: a bad value or path fails in one line.
+        value_checks.check_plan(plan)
+        if not args.dry_run:
             check_storage(plan.storage_path)
     except SweepConfigError as error:
         print(f"error: {error}", file=sys.stderr)

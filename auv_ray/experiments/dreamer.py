@@ -10,12 +10,20 @@ from __future__ import annotations
 from typing import Any
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+from auv_ray.algorithms.dreamerv2.settings import SETTINGS
 from auv_ray.experiments.algorithm_config import apply_plan
 from auv_ray.experiments.sweeps import ExperimentPlan
 from auv_ray.experiments.threads import torch_threads
 from auv_ray.experiments.trial_algorithms import DreamerV2
 
 ALGORITHM_CLASS = DreamerV2  # ours, corrupt checkpoints skipped (trial_algorithms)
+#: Allowed values of the ``training`` keys: the DreamerV2 settings' own rules.
+TRAINING_RULES = {name: setting.rule for name, setting in SETTINGS.items()}
+
+
+def trial_errors(config: DreamerV2Config) -> list[tuple[str, str]]:
+    """None beyond ``DreamerV2Config.validate()``, which names the settings that clash."""
+    return []
 
 
 def build_config(

@@ -14,12 +14,56 @@ from typing import Any
 from ray.rllib.algorithms.ppo import PPOConfig
 from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
+from auv_ray.config_rules import (
+    FLAG,
+    NON_NEGATIVE,
+    POSITIVE,
+    POSITIVE_INT,
+    UNIT_INTERVAL,
+    OrNone,
+    OrSchedule,
+    Range,
+)
 from auv_ray.experiments.algorithm_config import apply_plan
 from auv_ray.experiments.exact_resume import ExactResumePPOLearner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
 from auv_ray.experiments.trial_algorithms import PPO
 
 ALGORITHM_CLASS = PPO  # RLlib's, remote runners' envs checkpointed, corrupt checkpoints skipped
+
+#: Allowed values of the ``training`` keys that RLlib leaves unchecked (others: RLlib's own).
+TRAINING_RULES = {
+    "lr": OrSchedule(POSITIVE),
+    "gamma": Range(low=0.0, high=1.0, low_open=True),  # discount γ
+    "lambda_": UNIT_INTERVAL,  # GAE λ
+    "num_epochs": POSITIVE_INT,
+    "minibatch_size": POSITIVE_INT,
+    "train_batch_size_per_learner": POSITIVE_INT,
+    "train_batch_size": POSITIVE_INT,
+    "clip_param": POSITIVE,  # ε of the clipped surrogate objective
+    "vf_clip_param": POSITIVE,
+    "vf_loss_coeff": NON_NEGATIVE,
+    "entropy_coeff": OrSchedule(NON_NEGATIVE),
+    "kl_coeff": NON_NEGATIVE,
+    "kl_target": POSITIVE,
+    "grad_clip": OrNone(POSITIVE),
+    "use_kl_loss": FLAG,
+    "use_gae": FLAG,
+    "use_critic": FLAG,
+}
+
+
+def trial_errors(config: PPOConfig) -> list[tuple[str, str]]:
+    """``(training key, what is wrong)`` for the settings that only make sense together."""
+    minibatch, batch = config.minibatch_size, config.train_batch_size_per_learner
+    if minibatch is not None and minibatch > batch:
+        return [
+            (
+                "minibatch_size",
+                f"= {minibatch}: must be <= train_batch_size_per_learner ({batch})",
+            )
+        ]
+    return []
 
 
 def build_config(
@@ -39,5 +83,5 @@ def build_config(
     config = apply_plan(
         PPOConfig(algo_class=PPO), plan, seed=seed, search_overrides=search_overrides
     )
-    config = config.training(learner_class=ExactResumePPOLearner)  # KL coefficient checkpointed
+    config = config.learners(learner_class=ExactResumePPOLearner)  # KL coefficient checkpointed
     return config.rl_module(model_config=DefaultModelConfig(**plan.model))

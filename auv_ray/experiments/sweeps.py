@@ -165,6 +165,7 @@ class SweepPlan:
     description: str
     storage_path: str  # a local directory (absolute) or a URI such as s3://bucket/prefix
     experiments: list[ExperimentPlan] = field(default_factory=list)
+    source_file: str = ""  # the sweep file it was resolved from
 
     @property
     def num_trials(self) -> int:
@@ -377,6 +378,7 @@ def resolve_sweep(
         description=str(merged.get("description", "")),
         storage_path=_storage(storage_path, sweep_name),
         experiments=experiments,
+        source_file=str(find_sweep_file(name, sweep_dir)),
     )
 
 

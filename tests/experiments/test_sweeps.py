@@ -16,6 +16,7 @@ from auv_ray.experiments.sweeps import (
     deep_merge,
     resolve_sweep,
 )
+from auv_ray.experiments.value_checks import check_plan
 from auv_ray.tune import main
 
 REQUIRED_SWEEPS = {"seeds", "path_following", "dreamer_kl", "dreamer_lr", "ppo_lr", "smoke"}
@@ -30,6 +31,7 @@ def test_required_sweep_files_exist():
 def test_every_sweep_resolves_and_builds_its_configs(name, budget, tmp_path):
     plan = resolve_sweep(name, budget, storage_path=tmp_path)
     assert plan.experiments and plan.num_trials >= 1
+    check_plan(plan)  # every value allowed, every trial's config valid
     for exp in plan.experiments:
         assert set(exp.stop) <= set(STOP_KEYS) and exp.stop
         assert exp.checkpoint.frequency >= 1 and exp.checkpoint.num_to_keep >= 1

@@ -23,6 +23,7 @@ from auv_ray.config_rules import (
     UNIT_INTERVAL,
     OneOf,
     OrNone,
+    OrSchedule,
     Range,
     Rule,
     Weights,
@@ -32,6 +33,7 @@ MODEL_SIZES = tuple(PRESETS)
 ACTOR_GRADS = ("auto", "dynamics", "reinforce", "both")
 REWARD_TRANSFORMS = ("tanh", "identity")
 PRECISIONS = ("float32", "bfloat16")
+LEARNING_RATE = OrSchedule(POSITIVE)
 #: ``train_every`` when neither it nor ``training_ratio`` is set (official ``train_every: 5``).
 DEFAULT_TRAIN_EVERY = 5
 
@@ -45,19 +47,6 @@ class PresetOverrides:
 
     def problem(self, value: Any) -> str | None:
         return None if isinstance(value, dict) else f"must be {self.allowed()}"
-
-
-@dataclass(frozen=True)
-class LearningRate:
-    """A number > 0, or an RLlib learning-rate schedule (a list of ``[step, lr]`` pairs)."""
-
-    def allowed(self) -> str:
-        return "a number > 0 or an RLlib lr schedule"
-
-    def problem(self, value: Any) -> str | None:
-        if isinstance(value, list | tuple) or POSITIVE.contains(value):
-            return None
-        return f"must be {self.allowed()}"
 
 
 @dataclass(frozen=True)
@@ -135,9 +124,9 @@ SETTINGS: dict[str, Setting] = {
         "bfloat16: products in bfloat16 under autocast, the rest float32 (official V2: float16)",
     ),
     # Optimisers, official common/tfutils.py (D.1 Atari lrs 2e-4 / 4e-5 / 1e-4; thesis 1e-5 all).
-    "world_model_lr": Setting(1e-4, LearningRate(), "world-model Adam learning rate"),
-    "actor_lr": Setting(8e-5, LearningRate(), "actor Adam learning rate"),
-    "critic_lr": Setting(2e-4, LearningRate(), "critic Adam learning rate"),
+    "world_model_lr": Setting(1e-4, LEARNING_RATE, "world-model Adam learning rate"),
+    "actor_lr": Setting(8e-5, LEARNING_RATE, "actor Adam learning rate"),
+    "critic_lr": Setting(2e-4, LEARNING_RATE, "critic Adam learning rate"),
     "adam_eps": Setting(1e-5, POSITIVE, "Adam ε of all three optimisers"),
     "grad_clip_norm": Setting(100.0, POSITIVE, "global-norm gradient clip of each optimiser"),
     "weight_decay": Setting(
