@@ -85,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--resume",
         action="store_true",
-        help="continue an interrupted sweep from its saved state; finished trials are not redone",
+        help="continue an interrupted sweep from its saved state; finished trials are not redone "
+        "(refused when the sweep resolves to another plan than the one recorded)",
     )
     parser.add_argument(
         "--wandb",
@@ -114,7 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(given)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    from auv_ray.experiments import cluster, sweeps, value_checks
+    from auv_ray.experiments import cluster, recorded_plan, sweeps, value_checks
     from auv_ray.experiments.threads import torch_threads
 
     try:
@@ -134,6 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         # Before Ray starts or anything is written: a bad value or path fails in one line.
         value_checks.check_plan(plan)
+        if args.resume:  # the recorded plan goes on, or nothing does
+            recorded_plan.check_resume(plan)
         if not args.dry_run:
             check_storage(plan.storage_path)
     except SweepConfigError as error:

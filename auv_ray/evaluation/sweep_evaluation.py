@@ -13,7 +13,7 @@ from pathlib import Path
 from auv_ray.evaluation.checkpoints import find_checkpoints
 from auv_ray.evaluation.evaluator import evaluate_checkpoint
 from auv_ray.evaluation.sweep_reports import EVALUATION_DIR
-from auv_ray.experiments.runner import experiment_path
+from auv_ray.experiments.recorded_plan import experiment_path
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepPlan
 
 EVALUATION_SEED = 1_000_000

@@ -14,11 +14,11 @@ import json
 import logging
 import os
 import re
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
+from auv_ray.experiments.recorded_plan import experiment_path, save_plan
 from auv_ray.experiments.sweeps import (
     SCORE_ATTRIBUTE,
     ExperimentPlan,
@@ -127,10 +127,6 @@ def describe(plan: SweepPlan, *, cpus_available: float | None) -> str:
     return "\n".join(line for line in lines if line)
 
 
-def experiment_path(plan: SweepPlan, exp: ExperimentPlan) -> str:
-    return f"{plan.storage_path.rstrip('/')}/{exp.algorithm}"
-
-
 def _trial_dirname(trial) -> str:
     params = "_".join(
         f"{key.rsplit('/', 1)[-1]}={value}" for key, value in sorted(trial.evaluated_params.items())
@@ -167,18 +163,6 @@ def _run_config(plan: SweepPlan, exp: ExperimentPlan, wandb_mode: str):
     )
 
 
-def _save_plan(plan: SweepPlan, exp: ExperimentPlan) -> None:
-    """Write the resolved experiment (budget applied, overrides in) next to its trials."""
-    if "://" in plan.storage_path:
-        return
-    folder = Path(experiment_path(plan, exp))
-    folder.mkdir(parents=True, exist_ok=True)
-    record = {**asdict(exp), "trials": exp.trials(), "seeds": list(exp.seeds)}
-    (folder / "sweep_plan.json").write_text(
-        json.dumps(record, indent=2, sort_keys=True, default=str)
-    )
-
-
 def run_experiment(
     plan: SweepPlan, exp: ExperimentPlan, *, resume: bool, wandb_mode: str, cpus_available: float
 ) -> ExperimentOutcome:
@@ -205,7 +189,7 @@ def run_experiment(
             restart_errored=False,
         )
     else:
-        _save_plan(plan, exp)
+        save_plan(plan, exp)
         cpus = trial_resources(exp).get("CPU", 1.0)
         tuner = tune.Tuner(
             trainable,
