@@ -11,10 +11,10 @@ accepts a ``preset`` name plus overrides of any parameter of that preset (ranges
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Mapping
 from typing import Any
 
+from auv_ray.config_rules import FLAG, OneOf, Range, Rule
 from auv_ray.envs import reward
 from auv_ray.envs.reward import DEFAULT_REWARD_PRESET, REWARD_PARAM_RANGES, REWARD_PRESETS
 
@@ -75,34 +75,42 @@ def default_config() -> dict[str, Any]:
     }
 
 
-# Per leaf: ("int" | "float" | "bool" | "str", allowed range (low, high) inclusive, or a tuple
-# of choices).
-_SCHEMA: dict[str, tuple[str, Any]] = {
-    "scenario.n_moving_obstacles": ("int", (0, 1000)),
-    "scenario.n_static_obstacles": ("int", (0, 1000)),
-    "scenario.static_radius_mean_m": ("float", (1.0, 500.0)),
-    "scenario.vessel_width_mean_m": ("float", (1.0, 200.0)),
-    "scenario.vessel_speed_min_mps": ("float", (0.0, 20.0)),
-    "scenario.vessel_speed_max_mps": ("float", (0.0, 20.0)),
-    "scenario.static_lateral_std_m": ("float", (0.0, 5000.0)),
-    "scenario.vessel_lateral_std_m": ("float", (0.0, 5000.0)),
-    "scenario.path_radius_m": ("float", (50.0, 5000.0)),
-    "scenario.start_offset_m": ("float", (0.0, 200.0)),
-    "max_episode_steps": ("int", (1, 1_000_000)),
-    "min_cumulative_reward": ("float", (-1e12, 0.0)),
-    "goal_distance_m": ("float", (0.0, 1000.0)),
-    "goal_progress": ("float", (0.0, 1.0)),
-    "lookahead_m": ("float", (1.0, 5000.0)),
-    "observation.image": ("bool", None),
-    "observation.lidar": ("bool", None),
-    "observation.vector": ("bool", None),
-    "observation.n_sectors": ("int", (1, 256)),
-    "rangefinder.n_rays": ("int", (4, 4096)),
-    "rangefinder.range_m": ("float", (1.0, 5000.0)),
-    "reward.preset": ("str", tuple(REWARD_PRESETS)),
-    "render.width_px": ("int", (64, 8192)),
-    "render.height_px": ("int", (64, 8192)),
-    "render.fps": ("int", (1, 240)),
+def _ints(low: int, high: int) -> Range:
+    return Range(low=low, high=high, integer=True)
+
+
+def _numbers(low: float, high: float) -> Range:
+    return Range(low=low, high=high)
+
+
+# The allowed values of every leaf (``auv_ray.config_rules``); the bounds are finite, so an
+# infinite or NaN value is refused too.
+SCHEMA: dict[str, Rule] = {
+    "scenario.n_moving_obstacles": _ints(0, 1000),
+    "scenario.n_static_obstacles": _ints(0, 1000),
+    "scenario.static_radius_mean_m": _numbers(1.0, 500.0),
+    "scenario.vessel_width_mean_m": _numbers(1.0, 200.0),
+    "scenario.vessel_speed_min_mps": _numbers(0.0, 20.0),
+    "scenario.vessel_speed_max_mps": _numbers(0.0, 20.0),
+    "scenario.static_lateral_std_m": _numbers(0.0, 5000.0),
+    "scenario.vessel_lateral_std_m": _numbers(0.0, 5000.0),
+    "scenario.path_radius_m": _numbers(50.0, 5000.0),
+    "scenario.start_offset_m": _numbers(0.0, 200.0),
+    "max_episode_steps": _ints(1, 1_000_000),
+    "min_cumulative_reward": _numbers(-1e12, 0.0),
+    "goal_distance_m": _numbers(0.0, 1000.0),
+    "goal_progress": _numbers(0.0, 1.0),
+    "lookahead_m": _numbers(1.0, 5000.0),
+    "observation.image": FLAG,
+    "observation.lidar": FLAG,
+    "observation.vector": FLAG,
+    "observation.n_sectors": _ints(1, 256),
+    "rangefinder.n_rays": _ints(4, 4096),
+    "rangefinder.range_m": _numbers(1.0, 5000.0),
+    "reward.preset": OneOf(tuple(REWARD_PRESETS)),
+    "render.width_px": _ints(64, 8192),
+    "render.height_px": _ints(64, 8192),
+    "render.fps": _ints(1, 240),
 }
 
 
@@ -119,8 +127,8 @@ def resolve_config(user: Mapping[str, Any] | None = None) -> dict[str, Any]:
         if not isinstance(user, Mapping):
             raise ConfigValueError(f"env config must be a dict, got {type(user).__name__}")
         _merge_into(config, user, prefix="")
-    for dotted, (kind, allowed) in _SCHEMA.items():
-        _validate_leaf(dotted, _get(config, dotted), kind, allowed)
+    for dotted, rule in SCHEMA.items():
+        _validate_leaf(dotted, _get(config, dotted), rule)
     _validate_reward(config["reward"])
     scenario = config["scenario"]
     if scenario["vessel_speed_min_mps"] > scenario["vessel_speed_max_mps"]:
@@ -166,26 +174,10 @@ def _get(config: Mapping[str, Any], dotted: str) -> Any:
     return node
 
 
-def _validate_leaf(dotted: str, value: Any, kind: str, allowed: Any) -> None:
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise ConfigValueError(f"env config '{dotted}' must be true or false, got {value!r}")
-        return
-    if kind == "str":
-        if value not in allowed:
-            raise ConfigValueError(
-                f"env config '{dotted}' must be one of {list(allowed)}, got {value!r}"
-            )
-        return
-    is_int = isinstance(value, int) and not isinstance(value, bool)
-    is_number = is_int or isinstance(value, float)
-    if kind == "int" and not is_int:
-        raise ConfigValueError(f"env config '{dotted}' must be an integer, got {value!r}")
-    if not is_number or not math.isfinite(value):
-        raise ConfigValueError(f"env config '{dotted}' must be a finite number, got {value!r}")
-    low, high = allowed
-    if not low <= value <= high:
-        raise ConfigValueError(f"env config '{dotted}' must be in [{low}, {high}], got {value!r}")
+def _validate_leaf(dotted: str, value: Any, rule: Rule) -> None:
+    problem = rule.problem(value)
+    if problem:
+        raise ConfigValueError(f"env config '{dotted}' {problem}, got {value!r}")
 
 
 def _validate_reward(reward: Mapping[str, Any]) -> None:
@@ -197,4 +189,4 @@ def _validate_reward(reward: Mapping[str, Any]) -> None:
                 f"unknown env config key 'reward.{key}'; allowed: 'preset' and "
                 f"{sorted(REWARD_PARAM_RANGES)}"
             )
-        _validate_leaf(f"reward.{key}", value, "float", REWARD_PARAM_RANGES[key])
+        _validate_leaf(f"reward.{key}", value, REWARD_PARAM_RANGES[key])

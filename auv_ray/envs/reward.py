@@ -45,22 +45,25 @@ import math
 
 import numpy as np
 
+from auv_ray.config_rules import Range
 from auv_ray.envs.rangefinder import RangefinderReading
 
-REWARD_PARAM_RANGES: dict[str, tuple[float, float]] = {
-    "gamma_theta": (0.0, 1e3),  # angular weighting of the colav term [1/rad]
-    "gamma_x": (0.0, 10.0),  # distance decay of the colav term [1/m]
-    "gamma_v_y": (0.0, 10.0),  # radial-speed growth of the colav term [s/m]
-    "lambda_": (0.0, 1.0),  # path vs colav trade-off
-    "path_reward_scale": (0.0, 100.0),  # beta_path
-    "path_speed_normalisation_mps": (1e-3, 100.0),  # U_max of eq. 3.11 [m/s]
-    "negative_multiplier": (1.0, 100.0),  # beta_path^- of eq. 3.12
-    "colav_reward_scale": (0.0, 100.0),  # beta_colav
-    "colav_amplitude": (0.0, 1e4),  # gym-auv's factor R on the colav term
-    "existence_reward": (-100.0, 100.0),  # added every step (negative: a living penalty)
-    "goal_reward": (0.0, 1e4),  # added on the step that reaches the goal
-    "collision_reward": (-1e5, 0.0),  # the whole (pre-scale) reward of a collision step
-    "reward_scale": (1e-6, 100.0),  # global multiplier
+REWARD_PARAM_RANGES: dict[str, Range] = {
+    "gamma_theta": Range(low=0.0, high=1e3),  # angular weighting of the colav term [1/rad]
+    "gamma_x": Range(low=0.0, high=10.0),  # distance decay of the colav term [1/m]
+    "gamma_v_y": Range(low=0.0, high=10.0),  # radial-speed growth of the colav term [s/m]
+    "lambda_": Range(low=0.0, high=1.0),  # path vs colav trade-off
+    "path_reward_scale": Range(low=0.0, high=100.0),  # beta_path
+    "path_speed_normalisation_mps": Range(low=1e-3, high=100.0),  # U_max of eq. 3.11 [m/s]
+    "negative_multiplier": Range(low=1.0, high=100.0),  # beta_path^- of eq. 3.12
+    "colav_reward_scale": Range(low=0.0, high=100.0),  # beta_colav
+    "colav_amplitude": Range(low=0.0, high=1e4),  # gym-auv's factor R on the colav term
+    # Added every step (negative: a living penalty).
+    "existence_reward": Range(low=-100.0, high=100.0),
+    "goal_reward": Range(low=0.0, high=1e4),  # added on the step that reaches the goal
+    # The whole (pre-scale) reward of a collision step.
+    "collision_reward": Range(low=-1e5, high=0.0),
+    "reward_scale": Range(low=1e-6, high=100.0),  # global multiplier
 }
 
 REWARD_PRESETS: dict[str, dict[str, float]] = {
@@ -122,16 +125,12 @@ def validate_reward_params(params: dict) -> None:
             raise KeyError(
                 f"reward.{key} is not a reward parameter; allowed: {sorted(REWARD_PARAM_RANGES)}"
             )
-    for key, (low, high) in REWARD_PARAM_RANGES.items():
+    for key, rule in REWARD_PARAM_RANGES.items():
         if key not in params:
             raise KeyError(f"reward.{key} is missing")
-        value = params[key]
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not low <= value <= high
-        ):
-            raise ValueError(f"reward.{key} must be a number in [{low}, {high}], got {value!r}")
+        problem = rule.problem(params[key])
+        if problem:
+            raise ValueError(f"reward.{key} {problem}, got {params[key]!r}")
 
 
 def angular_weights(ray_angles_body_rad: np.ndarray, gamma_theta: float) -> np.ndarray:

@@ -21,6 +21,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from auv_ray.config_rules import NON_NEGATIVE_INT, POSITIVE_INT
+
 FAULT_INJECTION_KEY = "fault_injection"
 _FAULT_KEYS = ("after_steps", "episodes", "marker_dir")
 
@@ -42,11 +44,9 @@ def validate_fault_config(option: Any) -> dict[str, Any]:
         if key not in option:
             raise ValueError(f"'{FAULT_INJECTION_KEY}.{key}' is required")
     after_steps, episodes = option["after_steps"], option["episodes"]
-    if isinstance(after_steps, bool) or not isinstance(after_steps, int) or after_steps < 1:
+    if not POSITIVE_INT.contains(after_steps):
         raise ValueError(f"'{FAULT_INJECTION_KEY}.after_steps' must be an integer >= 1")
-    if not isinstance(episodes, list) or not all(
-        isinstance(k, int) and not isinstance(k, bool) and k >= 0 for k in episodes
-    ):
+    if not isinstance(episodes, list) or not all(NON_NEGATIVE_INT.contains(k) for k in episodes):
         raise ValueError(f"'{FAULT_INJECTION_KEY}.episodes' must be a list of integers >= 0")
     return {
         "after_steps": after_steps,

@@ -48,7 +48,9 @@ from typing import Any
 
 import yaml
 
+from auv_ray.config_rules import FLAG, NON_NEGATIVE_INT, POSITIVE, POSITIVE_INT, Rule
 from auv_ray.envs.config import EPISODE_LIMIT_KEYS
+from auv_ray.envs.config import SCHEMA as ENV_SCHEMA
 
 LOCAL_SWEEP_DIR = Path("tune_configs")  # relative to the working directory
 
@@ -243,9 +245,11 @@ def _check_keys(section: Any, allowed: tuple[str, ...] | set[str], where: str) -
     return section
 
 
-def _positive_int(value: Any, where: str, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise SweepConfigError(f"'{where}' must be an integer >= {minimum}, got {value!r}")
+def _checked(value: Any, rule: Rule, where: str) -> Any:
+    """``value`` if ``rule`` allows it, else a one-line :class:`SweepConfigError`."""
+    problem = rule.problem(value)
+    if problem:
+        raise SweepConfigError(f"'{where}' {problem}, got {value!r}")
     return value
 
 
@@ -254,18 +258,15 @@ def _resolve_stop(stop: Any, where: str) -> dict[str, float]:
     if not stop:
         raise SweepConfigError(f"'{where}' needs at least one of {', '.join(STOP_KEYS)}")
     for key, value in stop.items():
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise SweepConfigError(f"'{where}.{key}' must be a positive number, got {value!r}")
+        _checked(value, POSITIVE, f"{where}.{key}")
     return dict(stop)
 
 
 def _resolve_checkpoint(section: Any, where: str) -> CheckpointPolicy:
     section = _check_keys(section, _CHECKPOINT_KEYS, where)
-    frequency = _positive_int(section.get("frequency", 10), f"{where}.frequency")
-    keep = _positive_int(section.get("num_to_keep", 3), f"{where}.num_to_keep")
-    at_end = section.get("at_end", True)
-    if not isinstance(at_end, bool):
-        raise SweepConfigError(f"'{where}.at_end' must be true or false, got {at_end!r}")
+    frequency = _checked(section.get("frequency", 10), POSITIVE_INT, f"{where}.frequency")
+    keep = _checked(section.get("num_to_keep", 3), POSITIVE_INT, f"{where}.num_to_keep")
+    at_end = _checked(section.get("at_end", True), FLAG, f"{where}.at_end")
     return CheckpointPolicy(frequency=frequency, num_to_keep=keep, at_end=at_end)
 
 
@@ -293,17 +294,12 @@ def _resolve_algorithm(section: Any, where: str) -> dict[str, Any]:
 
 
 def _check_episode_limits(limits: dict[str, Any], where: str) -> None:
-    """``max_episode_steps`` an integer >= 1, ``min_cumulative_reward`` a number <= 0."""
+    """The limits' keys and values, by the env config's own rules."""
     _check_keys(limits, EPISODE_LIMIT_KEYS, where)
-    if "max_episode_steps" in limits:
-        _positive_int(limits["max_episode_steps"], f"{where}.max_episode_steps")
+    for key, value in limits.items():
+        _checked(value, ENV_SCHEMA[key], f"{where}.{key}")
     if "min_cumulative_reward" in limits:
-        value = limits["min_cumulative_reward"]
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value <= 0:
-            raise SweepConfigError(
-                f"'{where}.min_cumulative_reward' must be a number <= 0, got {value!r}"
-            )
-        limits["min_cumulative_reward"] = float(value)
+        limits["min_cumulative_reward"] = float(limits["min_cumulative_reward"])
 
 
 def _validate_env_config(env_id: str, env_config: dict[str, Any], where: str) -> None:
@@ -413,17 +409,17 @@ def _resolve_run_policy(
         else merged.get("max_concurrent_trials")
     )
     if concurrent is not None:
-        concurrent = _positive_int(concurrent, f"{where}.max_concurrent_trials")
+        concurrent = _checked(concurrent, POSITIVE_INT, f"{where}.max_concurrent_trials")
     return {
-        "seeds": tuple(range(_positive_int(seeds, f"{where}.seeds"))),
+        "seeds": tuple(range(_checked(seeds, POSITIVE_INT, f"{where}.seeds"))),
         "stop": _resolve_stop(merged.get("stop"), f"{where}.stop"),
         "checkpoint": _resolve_checkpoint(merged.get("checkpoint"), f"{where}.checkpoint"),
-        "max_failures": _positive_int(
-            merged.get("max_failures", 3), f"{where}.max_failures", minimum=0
+        "max_failures": _checked(
+            merged.get("max_failures", 3), NON_NEGATIVE_INT, f"{where}.max_failures"
         ),
         "max_concurrent_trials": concurrent,
-        "evaluation_episodes": _positive_int(
-            merged.get("evaluation_episodes", 0), f"{where}.evaluation_episodes", minimum=0
+        "evaluation_episodes": _checked(
+            merged.get("evaluation_episodes", 0), NON_NEGATIVE_INT, f"{where}.evaluation_episodes"
         ),
     }
 

@@ -58,9 +58,9 @@ def test_unknown_key_names_the_dotted_key():
 
 
 def test_out_of_range_names_key_and_range():
-    with pytest.raises(ConfigValueError, match=r"goal_progress.*\[0\.0, 1\.0\]"):
+    with pytest.raises(ConfigValueError, match=r"goal_progress' must be a number in \[0, 1\], got"):
         resolve_config({"goal_progress": 1.5})
-    with pytest.raises(ValueError, match=r"rangefinder\.n_rays.*\[4, 4096\]"):
+    with pytest.raises(ValueError, match=r"rangefinder\.n_rays' must be an integer in \[4, 4096\]"):
         resolve_config({"rangefinder": {"n_rays": 1}})
 
 
@@ -87,8 +87,8 @@ def test_inverted_speed_range_is_rejected():
 def test_reward_preset_and_override():
     name = sorted(REWARD_PRESETS)[0]
     key = sorted(REWARD_PRESETS[name])[0]
-    low, high = REWARD_PARAM_RANGES[key]
-    value = 0.5 * (low + high)
+    rule = REWARD_PARAM_RANGES[key]
+    value = 0.5 * (rule.low + rule.high)
     params = reward_params(resolve_config({"reward": {"preset": name, key: value}}))
     expected = dict(REWARD_PRESETS[name])
     expected[key] = value
@@ -102,8 +102,8 @@ def test_unknown_reward_parameter_names_it():
 
 def test_out_of_range_reward_parameter_names_it():
     key = sorted(REWARD_PARAM_RANGES)[0]
-    _, high = REWARD_PARAM_RANGES[key]
-    with pytest.raises(ConfigValueError, match=rf"reward\.{key}"):
+    high = REWARD_PARAM_RANGES[key].high
+    with pytest.raises(ConfigValueError, match=rf"reward\.{key}' must be a number in"):
         resolve_config({"reward": {key: high + abs(high) + 1.0}})
 
 

@@ -139,7 +139,7 @@ def test_bad_parameters_are_rejected_by_name():
         reward_params("nope")
     with pytest.raises(KeyError, match="reward.gamma_z"):
         reward_params("thesis", gamma_z=1.0)
-    with pytest.raises(ValueError, match=r"reward.lambda_ must be a number in \[0.0, 1.0\]"):
+    with pytest.raises(ValueError, match=r"reward.lambda_ must be a number in \[0, 1\], got"):
         reward_params("thesis", lambda_=1.5)
     params = dict(REWARD_PRESETS["thesis"])
     del params["gamma_x"]

@@ -160,8 +160,9 @@ def test_an_algorithm_stop_is_merged_over_the_sweep_stop_for_that_algorithm_only
     [
         (("seeds: 1", "seeds: 1\nseedz: 2"), "unknown key 'custom.seedz'"),
         (("training_iteration: 1", "iterations: 1"), "stop.iterations"),
-        (("training_iteration: 1", "training_iteration: -1"), "must be a positive number"),
-        (("seeds: 1", "seeds: 0"), "seeds' must be an integer >= 1"),
+        (("training_iteration: 1", "training_iteration: -1"), "must be a number > 0, got -1"),
+        (("seeds: 1", "seeds: 0"), "seeds' must be an integer >= 1, got 0"),
+        (("seeds: 1", "seeds: true"), "seeds' must be an integer >= 1, got True"),
         (("ppo:", "a2c:"), "algorithms.a2c"),
         (("{vector: true, image: false}", "{vectr: true}"), "env_config"),
         (("quick:", "fast:"), "budgets.fast"),

@@ -100,7 +100,7 @@ def test_bad_inputs_get_one_line_errors(tmp_path, capsys):
     assert reward_tuning.main(["--set", "gamma_q=1", "--out", str(tmp_path)]) == 2
     assert "reward.gamma_q is not a reward parameter" in capsys.readouterr().err
     assert reward_tuning.main(["--set", "gamma_x=-3", "--out", str(tmp_path)]) == 2
-    assert "reward.gamma_x must be a number in [0.0, 10.0]" in capsys.readouterr().err
+    assert "reward.gamma_x must be a number in [0, 10], got -3.0" in capsys.readouterr().err
     assert reward_tuning.main(["--set", "gamma_x", "--out", str(tmp_path)]) == 2
     assert "--set expects key=value" in capsys.readouterr().err
     assert reward_tuning.main(["--preset", "nope", "--out", str(tmp_path)]) == 2
