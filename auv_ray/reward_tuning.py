@@ -15,6 +15,7 @@ import argparse
 import json
 import logging
 import sys
+from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -168,6 +169,24 @@ def plot_cumulative_rewards(results: list[TrajectoryResult], title: str, path: P
     return path
 
 
+def nothing_checked_reason(results: list[TrajectoryResult]) -> str:
+    """Why no pair of eq. 3.16 could be compared: what the trajectories were classified as."""
+    counts = Counter(r.trajectory_class for r in results)
+    found = ", ".join(f"{n} of class {name}" for name, n in sorted(counts.items()))
+    return f"no trajectory falls in a class that eq. 3.16 orders ({found or 'no trajectories'})"
+
+
+def ordering_finding(checks: list[PairCheck], results: list[TrajectoryResult]) -> str:
+    """The closing sentence of a run: violated pairs, nothing checked (and why), or holds."""
+    violated = [c.label for c in checks if c.status == "violated"]
+    if violated:
+        return "eq. 3.16 VIOLATED: " + "; ".join(violated)
+    num_checked = sum(1 for c in checks if c.status != "not checked")
+    if not num_checked:
+        return f"eq. 3.16 not checked: {nothing_checked_reason(results)}"
+    return f"eq. 3.16 holds for the {num_checked} of {len(checks)} pairs checked"
+
+
 def markdown_report(
     results: list[TrajectoryResult],
     checks: list[PairCheck],
@@ -189,8 +208,8 @@ def markdown_report(
     ]
     if violated:
         lines.append("**Violated:** " + "; ".join(_check_text(c) for c in violated) + ".")
-    elif unchecked and len(unchecked) == len(checks):
-        lines.append("Nothing could be checked (no classified trajectories).")
+    elif len(unchecked) == len(checks):
+        lines.append(f"Nothing could be checked: {nothing_checked_reason(results)}.")
     else:
         lines.append("**Holds** for every pair that could be checked.")
     if unchecked:
@@ -296,6 +315,7 @@ def run(
         "approx_rel_tol": approx_rel_tol,
         "ordering_holds": not any(c.status == "violated" for c in checks),
         "violations": [c.label for c in checks if c.status == "violated"],
+        "finding": ordering_finding(checks, results),
         "checks": [c.as_dict() for c in checks],
         "trajectories": [
             {k: v for k, v in asdict(r).items() if k != "cumulative_reward"} for r in results
@@ -352,10 +372,7 @@ def main(argv: list[str] | None = None) -> int:
     except (FileNotFoundError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    verdict = (
-        "holds" if report["ordering_holds"] else "VIOLATED: " + "; ".join(report["violations"])
-    )
-    print(f"eq. 3.16 {verdict}. Report: {Path(args.out) / 'reward_tuning.md'}")
+    print(f"{report['finding']}. Report: {Path(args.out) / 'reward_tuning.md'}")
     return 0
 
 

@@ -1,6 +1,7 @@
 """Reward tuning on the shipped recordings and fresh ones: recomputation, classes, report files."""
 
 import json
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -105,3 +106,39 @@ def test_bad_inputs_get_one_line_errors(tmp_path, capsys):
     assert "--set expects key=value" in capsys.readouterr().err
     assert reward_tuning.main(["--preset", "nope", "--out", str(tmp_path)]) == 2
     assert "reward preset 'nope' is unknown" in capsys.readouterr().err
+
+
+def _sideways(state, velocity_ned_mps, lookahead_unit_ned, reading, step):
+    """Across the path at full speed: neither progress nor backwards, circle nor still."""
+    desired = math.atan2(lookahead_unit_ned[1], lookahead_unit_ned[0]) + math.pi / 2
+    return scripted_drivers.steer_to(float(state[2]), desired)  # state[2]: heading [rad]
+
+
+def test_a_run_with_nothing_to_compare_says_so_and_why(tmp_path, capsys):
+    env = gym.make("auv_ray/PathFollowing-v0", config={"observation": {"image": False}})
+    recording = scripted_drivers.drive_episode(env, _sideways, seed=0, label="me", max_steps=60)
+    path = recording.save(tmp_path / "me.npz")
+
+    assert reward_tuning.main([str(path), "--out", str(tmp_path / "out")]) == 0
+
+    closing = capsys.readouterr().out.strip().splitlines()[-1]
+    assert closing.startswith(
+        "eq. 3.16 not checked: no trajectory falls in a class that eq. 3.16 orders "
+        "(1 of class other)."
+    )
+    assert "holds" not in closing
+    report = json.loads((tmp_path / "out" / "reward_tuning.json").read_text())
+    assert [t["trajectory_class"] for t in report["trajectories"]] == ["other"]
+    assert all(c["status"] == "not checked" for c in report["checks"])
+    markdown = (tmp_path / "out" / "reward_tuning.md").read_text()
+    assert "Nothing could be checked: no trajectory falls in a class" in markdown
+
+
+def test_a_run_that_checks_pairs_says_how_many(tmp_path, capsys):
+    still = [p for p in SHIPPED if p.name.startswith("still")]
+    assert reward_tuning.main([*map(str, still), "--out", str(tmp_path)]) == 0
+    closing = capsys.readouterr().out.strip().splitlines()[-1]
+    report = json.loads((tmp_path / "reward_tuning.json").read_text())
+    checked = sum(c["status"] != "not checked" for c in report["checks"])
+    assert 0 < checked < len(report["checks"])  # still against 0 only
+    assert closing.startswith(f"eq. 3.16 holds for the {checked} of {len(report['checks'])}")
