@@ -22,11 +22,14 @@ from ray.rllib.core.rl_module.rl_module import RLModule
 from ray.tune import register_env
 
 import auv_ray.envs  # noqa: F401  (registers the auv_ray/* Gymnasium ids)
-from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2Config, DreamerV2TorchRLModule
+from auv_ray.algorithms.dreamerv2 import DreamerV2, DreamerV2TorchRLModule
+
+from ._nano_config import NANO_B, NANO_FRAGMENT, NANO_H, NANO_L, NANO_TRAINING, build_nano_config
 
 pytestmark = pytest.mark.slow
 
-B, L, H, PREFILL, RATIO, FRAGMENT = 4, 8, 5, 64, 16.0, 8
+B, L, H, FRAGMENT = NANO_B, NANO_L, NANO_H, NANO_FRAGMENT
+PREFILL, RATIO = NANO_TRAINING["prefill_steps"], NANO_TRAINING["training_ratio"]
 PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
 
 
@@ -44,24 +47,8 @@ def ray_session():
 
 
 def tiny_config(env, env_config=None, **training):
-    settings = {
-        "model_size": "nano",
-        "batch_size_B": B,
-        "batch_length_L": L,
-        "horizon_H": H,
-        "prefill_steps": PREFILL,
-        "training_ratio": RATIO,
-        "replay_capacity": 20_000,  # the default 1e6 image rows (12 GB) exceed small machines
-    }
-    settings.update(training)
-    return (
-        DreamerV2Config()
-        .environment(env, env_config=env_config or {})
-        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=FRAGMENT)
-        .training(**settings)
-        .reporting(min_sample_timesteps_per_iteration=32)
-        .debugging(seed=0)
-    )
+    # The default 1e6 image rows (12 GB) exceed small machines.
+    return build_nano_config(env, env_config, **{"replay_capacity": 20_000, **training})
 
 
 def learner_model(algo):

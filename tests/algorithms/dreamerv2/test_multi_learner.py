@@ -15,38 +15,24 @@ from ray.rllib.core import DEFAULT_MODULE_ID
 from ray.rllib.policy.sample_batch import SampleBatch
 from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME
 
-from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.algorithms.dreamerv2.dreamerv2 import flatten_batch
 from auv_ray.algorithms.dreamerv2.dreamerv2_learner import OPTIMIZER_NAMES
+
+from ._nano_config import NANO_B, NANO_H, NANO_L
 
 pytestmark = pytest.mark.slow
 # The learner-side helpers below travel to the learner actors by value (the actors cannot import
 # the test module).
 ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
 
-B, L, H = 4, 8, 5
+B, L, H = NANO_B, NANO_L, NANO_H
 
 
 @pytest.fixture(scope="module")
-def algo():
+def algo(nano_config):
     torch.set_num_threads(1)
     ray.init(num_cpus=2, include_dashboard=False)
-    config = (
-        DreamerV2Config()
-        .environment("Pendulum-v1")
-        .env_runners(num_env_runners=0, rollout_fragment_length=8)
-        .learners(num_learners=2)
-        .training(
-            model_size="nano",
-            batch_size_B=B,
-            batch_length_L=L,
-            horizon_H=H,
-            prefill_steps=64,
-            training_ratio=16.0,
-        )
-        .reporting(min_sample_timesteps_per_iteration=32)
-        .debugging(seed=0)
-    )
+    config = nano_config().learners(num_learners=2)
     algorithm = config.build_algo()
     yield algorithm
     algorithm.stop()

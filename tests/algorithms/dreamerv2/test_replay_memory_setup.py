@@ -8,7 +8,6 @@ import pytest
 import ray
 import torch
 
-from auv_ray.algorithms.dreamerv2 import DreamerV2Config
 from auv_ray.algorithms.dreamerv2.replay_budget import ReplayMemoryError, row_bytes
 
 pytestmark = pytest.mark.slow
@@ -24,32 +23,13 @@ def ray_session():
     ray.shutdown()
 
 
-def _config(**training):
-    return (
-        DreamerV2Config()
-        .environment("Pendulum-v1")
-        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=8)
-        .training(
-            model_size="nano",
-            batch_size_B=4,
-            batch_length_L=8,
-            horizon_H=5,
-            prefill_steps=64,
-            training_ratio=16.0,
-            **training,
-        )
-        .reporting(min_sample_timesteps_per_iteration=32)
-        .debugging(seed=0)
-    )
-
-
-def test_a_replay_that_cannot_fit_is_refused_at_setup():
+def test_a_replay_that_cannot_fit_is_refused_at_setup(nano_config):
     with pytest.raises(ReplayMemoryError, match=r"replay_capacity=1000000000000 needs .* limit"):
-        _config(replay_capacity=HUGE_CAPACITY).build_algo()
+        nano_config(replay_capacity=HUGE_CAPACITY).build_algo()
 
 
-def test_the_override_proceeds_and_the_replay_bytes_are_reported():
-    algo = _config(replay_capacity=HUGE_CAPACITY, replay_memory_check=False).build_algo()
+def test_the_override_proceeds_and_the_replay_bytes_are_reported(nano_config):
+    algo = nano_config(replay_capacity=HUGE_CAPACITY, replay_memory_check=False).build_algo()
     try:
         result = algo.train()
     finally:
