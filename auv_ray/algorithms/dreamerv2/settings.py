@@ -86,13 +86,15 @@ SETTINGS: dict[str, Setting] = {
     # Losses (DreamerV2LossConfig).
     "horizon_H": _loss(15, Range(low=2, integer=True), "imagination horizon H (§2.2)", "horizon"),
     "gamma": _loss(
-        0.99, Range(low=0.0, high=1.0, low_open=True), "discount γ, eq. 4 (D.1, thesis 0.995)"
+        0.99,
+        Range(low=0.0, high=1.0, low_open=True),
+        "discount γ, eq. 4 (paper D.1, thesis Table 3.7: 0.995)",
     ),
     "lambda_": _loss(0.95, UNIT_INTERVAL, "λ of the λ-return V^λ, eq. 4"),
     "kl_balance": _loss(0.8, UNIT_INTERVAL, "α of KL balancing, eq. 2: weight of KL(sg(q) ‖ p)"),
     "kl_scale": _loss(1.0, NON_NEGATIVE, "β, the KL loss scale, eq. 2 (DMC 1.0, D.1 Atari 0.1)"),
     "kl_free_nats": _loss(
-        1.0, NON_NEGATIVE, "free nats of the KL, eq. 2 (DMC, thesis 1.0; Atari 0)"
+        1.0, NON_NEGATIVE, "free nats of the KL, eq. 2 (DMC and thesis 1.0, Atari 0.0)"
     ),
     "kl_free_avg": _loss(True, FLAG, "apply free nats after averaging over batch and time"),
     "loss_scales": _loss(
