@@ -109,14 +109,14 @@ def test_bad_inputs_get_one_line_errors(tmp_path, capsys):
 
 
 def _sideways(state, velocity_ned_mps, lookahead_unit_ned, reading, step):
-    """Across the path at full speed: neither progress nor backwards, circle nor still."""
+    """Across the path at full thrust: in 20 s neither progress nor backwards, circle nor still."""
     desired = math.atan2(lookahead_unit_ned[1], lookahead_unit_ned[0]) + math.pi / 2
     return scripted_drivers.steer_to(float(state[2]), desired)  # state[2]: heading [rad]
 
 
 def test_a_run_with_nothing_to_compare_says_so_and_why(tmp_path, capsys):
     env = gym.make("auv_ray/PathFollowing-v0", config={"observation": {"image": False}})
-    recording = scripted_drivers.drive_episode(env, _sideways, seed=0, label="me", max_steps=60)
+    recording = scripted_drivers.drive_episode(env, _sideways, seed=0, label="me", max_steps=20)
     path = recording.save(tmp_path / "me.npz")
 
     assert reward_tuning.main([str(path), "--out", str(tmp_path / "out")]) == 0
