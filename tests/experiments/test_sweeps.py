@@ -16,6 +16,7 @@ from auv_ray.experiments.sweeps import (
     deep_merge,
     resolve_sweep,
 )
+from auv_ray.experiments.value_checks import check_plan
 from auv_ray.tune import main
 
 REQUIRED_SWEEPS = {"seeds", "path_following", "dreamer_kl", "dreamer_lr", "ppo_lr", "smoke"}
@@ -30,6 +31,7 @@ def test_required_sweep_files_exist():
 def test_every_sweep_resolves_and_builds_its_configs(name, budget, tmp_path):
     plan = resolve_sweep(name, budget, storage_path=tmp_path)
     assert plan.experiments and plan.num_trials >= 1
+    check_plan(plan)  # every value allowed, every trial's config valid
     for exp in plan.experiments:
         assert set(exp.stop) <= set(STOP_KEYS) and exp.stop
         assert exp.checkpoint.frequency >= 1 and exp.checkpoint.num_to_keep >= 1
@@ -158,8 +160,9 @@ def test_an_algorithm_stop_is_merged_over_the_sweep_stop_for_that_algorithm_only
     [
         (("seeds: 1", "seeds: 1\nseedz: 2"), "unknown key 'custom.seedz'"),
         (("training_iteration: 1", "iterations: 1"), "stop.iterations"),
-        (("training_iteration: 1", "training_iteration: -1"), "must be a positive number"),
-        (("seeds: 1", "seeds: 0"), "seeds' must be an integer >= 1"),
+        (("training_iteration: 1", "training_iteration: -1"), "must be a number > 0, got -1"),
+        (("seeds: 1", "seeds: 0"), "seeds' must be an integer >= 1, got 0"),
+        (("seeds: 1", "seeds: true"), "seeds' must be an integer >= 1, got True"),
         (("ppo:", "a2c:"), "algorithms.a2c"),
         (("{vector: true, image: false}", "{vectr: true}"), "env_config"),
         (("quick:", "fast:"), "budgets.fast"),
