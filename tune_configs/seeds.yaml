@@ -1,6 +1,8 @@
 # The main job: DreamerV2 and PPO over five seeds on the thesis training task. The quick (CPU)
 # budget gives both the flat vector observation; the full budget trains DreamerV2 on the image +
-# dense thesis configuration. Run it with:  python -m auv_ray.tune --sweep seeds --budget quick
+# dense thesis configuration at thesis scale with the settings that learn here, the thesis
+# budget with the thesis's own Table 3.7 settings (the top level below).
+# Run it with:  python -m auv_ray.tune --sweep seeds --budget quick
 description: DreamerV2 and PPO x 5 seeds on auv_ray/MovingObstacles-v0 (thesis training task)
 env: auv_ray/MovingObstacles-v0
 seeds: 5
@@ -101,7 +103,45 @@ budgets:
         env_runners: {num_envs_per_env_runner: 4}
         training: {train_batch_size_per_learner: 4096, minibatch_size: 256}
   full:
-    # Thesis scale: 1.3 M env steps for DreamerV2 (thesis Table 3.7), Meyer's PPO with 8 runners.
+    # Thesis scale with the settings that learn here: the thesis model (~18 M parameters,
+    # thesis Table 6.1) on the image + dense observation for 1.3 M env steps (thesis Table 3.7),
+    # a GPU per trial; Meyer's PPO with 8 runners. Each DreamerV2 line says where it comes from.
+    # Scaled down (small model, B 16 x L 32, bfloat16) the same settings run on a CPU as the
+    # image arm of benchmarks/dreamer_ablation.py (docs: DreamerV2 against PPO).
+    stop: {num_env_steps_sampled_lifetime: 1300000}
+    checkpoint: {frequency: 50}
+    evaluation_episodes: 500   # as in the thesis
+    algorithms:
+      dreamerv2:
+        learners: {num_gpus_per_learner: 1}   # one GPU per trial; drop this line for CPU nodes
+        # 300-step training episodes (the CPU runs: 11 starts per 3000 prefill steps instead of
+        # 3); evaluation keeps the task's 2000 steps
+        training_episode_limits: {max_episode_steps: 300}
+        env_runners: {rollout_fragment_length: 10}
+        training:
+          model_size: thesis          # ~18 M parameters (thesis Table 6.1)
+          batch_size_B: 16            # official DreamerV2
+          batch_length_L: 50          # official DreamerV2 (the CPU runs use 32 to halve the cost)
+          gamma: 0.99                 # official; the thesis's 0.995 circled at full rudder (0 %)
+          actor_entropy: 1.0e-2       # official 2e-3; 3e-3 idles on some seeds (1 of 3 on PF)
+          return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
+          world_model_lr: 3.0e-4      # official dmc_vision/dmc_proprio (thesis: 1e-5 for all)
+          actor_lr: 8.0e-5
+          critic_lr: 8.0e-5
+          kl_scale: 0.1               # official Atari (DMC 1.0): an obstacle is worth a few nats
+          #                           # of reconstruction, about what encoding it costs at 1.0;
+          #                           # at 1.0 the CPU image model drew no obstacle by 12 k steps
+          prefill_steps: 3000         # the CPU runs (official 10000)
+          train_every: 5              # official
+          replay_capacity: 500000     # 12328 B/row, 6.2 GB per trial (checked at setup)
+      ppo:
+        env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
+        training: {train_batch_size_per_learner: 8192, minibatch_size: 256}
+  thesis:
+    # Thesis Table 3.7 as written, for reproducing the thesis: the thesis model, one learning
+    # rate 1e-5 for all three networks, B = L = 50, prefill 50 000, an update every 10 env
+    # steps, gamma 0.995 (the top level), 1.3 M env steps. On the CPU these settings circled or
+    # idled (docs: DreamerV2 ablation); the thesis reports 76.8 % success after 1.3 M env steps.
     stop: {num_env_steps_sampled_lifetime: 1300000}
     checkpoint: {frequency: 50}
     evaluation_episodes: 500   # as in the thesis
@@ -118,8 +158,6 @@ budgets:
           actor_lr: 1.0e-5
           critic_lr: 1.0e-5
           replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)
-          # precision: bfloat16     # official V2 trains in mixed precision on GPUs; not yet
-          #                         # measured on one here
       ppo:
         env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
         training: {train_batch_size_per_learner: 8192, minibatch_size: 256}

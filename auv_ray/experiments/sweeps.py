@@ -64,7 +64,9 @@ def _installed_sweep_dir() -> Path:
 
 
 SWEEP_DIR = _installed_sweep_dir()
-BUDGETS = ("quick", "full")
+# quick: a CPU laptop; full: thesis scale with the settings that learn here; thesis: the thesis's
+# own Table 3.7 settings, for reproducing it. Every sweep has quick and full.
+BUDGETS = ("quick", "full", "thesis")
 ALGORITHMS = ("dreamerv2", "ppo")
 
 # The training-result key checkpoints are ranked by (highest kept), written by the callbacks:
@@ -186,6 +188,12 @@ def sweep_dirs(sweep_dir: Path | None = None) -> list[Path]:
 def available_sweeps(sweep_dir: Path | None = None) -> list[str]:
     """Names of the sweep files that can be named (file stem = sweep name)."""
     return sorted({p.stem for d in sweep_dirs(sweep_dir) for p in d.glob("*.yaml")})
+
+
+def budgets_of(name: str, sweep_dir: Path | None = None) -> tuple[str, ...]:
+    """The budgets sweep ``name`` defines, in :data:`BUDGETS` order."""
+    budgets = load_sweep_file(name, sweep_dir).get("budgets") or {}
+    return tuple(b for b in BUDGETS if b in budgets)
 
 
 def find_sweep_file(name: str, sweep_dir: Path | None = None) -> Path:

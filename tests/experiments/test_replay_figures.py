@@ -8,7 +8,7 @@ import pytest
 
 from auv_ray.algorithms.dreamerv2.replay_budget import format_figure
 from auv_ray.experiments.environments import make_experiment_env
-from auv_ray.experiments.sweeps import BUDGETS, SWEEP_DIR, available_sweeps, resolve_sweep
+from auv_ray.experiments.sweeps import SWEEP_DIR, available_sweeps, budgets_of, resolve_sweep
 
 FIGURE = re.compile(r"replay_capacity:\s*(\d+)\s*#\s*(\d+ B/row, [\d.]+ [GM]B)")
 QUOTED_FROM_ROWS = 100_000  # smaller replays (CI sweeps) need no figure
@@ -25,7 +25,7 @@ def _dreamer_sweeps() -> list[str]:
 @pytest.mark.parametrize("sweep", _dreamer_sweeps())
 def test_quoted_replay_figures_match_the_env_spaces(sweep):
     quoted = dict(FIGURE.findall((SWEEP_DIR / f"{sweep}.yaml").read_text()))
-    for budget in BUDGETS:
+    for budget in budgets_of(sweep):
         (exp,) = resolve_sweep(sweep, budget, algorithms=["dreamerv2"]).experiments
         capacity = exp.training.get("replay_capacity")
         if capacity is None or capacity < QUOTED_FROM_ROWS:

@@ -13,6 +13,7 @@ from auv_ray.experiments.sweeps import (
     STOP_KEYS,
     SweepConfigError,
     available_sweeps,
+    budgets_of,
     deep_merge,
     resolve_sweep,
 )
@@ -26,8 +27,10 @@ def test_required_sweep_files_exist():
     assert REQUIRED_SWEEPS <= set(available_sweeps())
 
 
-@pytest.mark.parametrize("budget", BUDGETS)
-@pytest.mark.parametrize("name", sorted(REQUIRED_SWEEPS))
+@pytest.mark.parametrize(
+    "name, budget",
+    [(name, budget) for name in sorted(REQUIRED_SWEEPS) for budget in budgets_of(name)],
+)
 def test_every_sweep_resolves_and_builds_its_configs(name, budget, tmp_path):
     plan = resolve_sweep(name, budget, storage_path=tmp_path)
     assert plan.experiments and plan.num_trials >= 1
@@ -244,3 +247,20 @@ def test_cli_reports_a_bad_sweep_in_one_line(capsys, tmp_path):
     assert main(["--sweep", path, "--dry-run"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: unknown key") and "\n" not in err
+
+
+def test_every_sweep_has_a_quick_and_a_full_budget():
+    for name in available_sweeps():
+        assert {"quick", "full"} <= set(budgets_of(name)) <= set(BUDGETS), name
+
+
+def test_the_seeds_sweep_keeps_the_thesis_settings_under_their_own_budget():
+    (thesis,) = resolve_sweep("seeds", "thesis", algorithms=["dreamerv2"]).experiments
+    (full,) = resolve_sweep("seeds", "full", algorithms=["dreamerv2"]).experiments
+    table_3_7 = {"gamma": 0.995, "world_model_lr": 1e-5, "batch_size_B": 50, "train_every": 10}
+    assert {k: thesis.training[k] for k in table_3_7} == table_3_7
+    assert thesis.stop == full.stop == {"num_env_steps_sampled_lifetime": 1_300_000}
+    for exp in (thesis, full):
+        assert exp.training["model_size"] == "thesis"
+        assert exp.env_config["observation"]["image"] is True
+    assert full.training["gamma"] == 0.99 and full.training["train_every"] == 5
