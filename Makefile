@@ -16,7 +16,7 @@ export WANDB_MODE ?= disabled
 export RAY_AUTH_MODE ?= token
 export RAY_USAGE_STATS_ENABLED ?= 0
 
-.PHONY: venv test test-fast test-slow run lint benchmarks clean
+.PHONY: venv test test-fast test-slow run lint docs docs-serve benchmarks clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -46,9 +46,19 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff format --check $(LINT_PATHS)
 	$(BIN)/python -m ruff check $(LINT_PATHS)
 
+## The documentation site: tables regenerated from benchmarks/results/ and the sweep files, then
+## built offline into site/ (strict: a broken link or a missing page is an error).
+docs: $(STAMP)
+	$(BIN)/python scripts/docs_tables.py
+	$(BIN)/python -m mkdocs build --strict
+
+docs-serve: $(STAMP)
+	$(BIN)/python scripts/docs_tables.py
+	$(BIN)/python -m mkdocs serve
+
 benchmarks: $(STAMP)
 	$(BIN)/python benchmarks/env_step.py
 	$(BIN)/python benchmarks/dreamer_update.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .hypothesis site

@@ -23,6 +23,7 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from auv_ray import __version__
 from auv_ray.experiments.storage import check_storage
 from auv_ray.experiments.sweeps import (
     ALGORITHMS,
@@ -43,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run a DreamerV2/PPO sweep defined in tune_configs/ with Ray Tune.",
         epilog="Watch a run with: tensorboard --logdir results/<sweep>",
     )
+    parser.add_argument("--version", action="version", version=f"auv_ray {__version__}")
     parser.add_argument(
         "--sweep",
         required=True,

@@ -2,7 +2,8 @@
 
 One intra-op thread by default, or ``$AUV_RAY_TORCH_THREADS``: with several processes per core,
 torch's default of one thread per core oversubscribes the CPUs, which costs 20x on 2 cores. Two
-threads pay where one trial has a 2-core machine to itself (README, "The second core").
+threads pay where one trial has a 2-core machine to itself (docs/update_speed.md, "The second
+core").
 :func:`auv_ray.experiments.cluster.start_ray` passes the value on to every Ray worker, on a
 cluster too.
 """

@@ -106,16 +106,16 @@ class _RunsOnLoad:
         return (Path.touch, (self.marker,))
 
 
-def test_loading_a_checkpoint_runs_its_pickled_code_as_the_readme_warns(tmp_path):
+def test_loading_a_checkpoint_runs_its_pickled_code_as_the_docs_warn(tmp_path):
     folder = _checkpoint(tmp_path / "ckpt")
     marker = tmp_path / "ran"
     record = {"class": PPO, "ctor_args_and_kwargs": (({"env": "x"},), {}), "x": _RunsOnLoad(marker)}
     (folder / "class_and_ctor_args.pkl").write_bytes(pickle.dumps(record))
     find_checkpoints(folder)
     assert marker.exists()
-    readme = (Path(__file__).parents[2] / "README.md").read_text()
-    evaluation = readme.split("## Evaluating checkpoints", 1)[1].split("\n## ", 1)[0]
-    assert "A checkpoint is code: trust it like a script." in evaluation
+    page = (Path(__file__).parents[2] / "docs" / "evaluation.md").read_text()
+    warning = page.split("## A checkpoint is code", 1)[1].split("\n## ", 1)[0]
+    assert "A checkpoint is code: trust it like a script." in warning
 
 
 def test_checkpoint_score_is_read_before_the_success_rate(tmp_path):
