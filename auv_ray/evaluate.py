@@ -6,7 +6,8 @@ trial with ``--trials all``). Episode ``i`` uses seed ``S + i``; actions are det
 the same seed gives the same ``metrics.json``. Episodes run the task as defined: episode limits
 the checkpoint was trained with (``max_episode_steps``, ``min_cumulative_reward``) are removed,
 and the report says so. Output per checkpoint: ``metrics.json``, ``episodes.csv``, ``summary.md``
-and ``trajectories/episode_*.png``.
+and ``trajectories/episode_*.png``. On a terminal a progress bar follows the episodes with the
+running success rate; when stdout is not a terminal nothing but the results is printed.
 """
 
 from __future__ import annotations
@@ -55,6 +56,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Progress:
+    """A bar over the episodes with the running success rate, on a terminal only."""
+
+    def __init__(self, total: int, name: str):
+        self.shown = sys.stdout.isatty()
+        self.successes = self.done = 0
+        self.bar = None
+        if self.shown:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=name, unit="episode", leave=False, file=sys.stderr)
+
+    def update(self, records) -> None:
+        self.done += len(records)
+        self.successes += sum(bool(r.outcome.success) for r in records)
+        self.bar.update(len(records))
+        self.bar.set_postfix_str(f"success {100 * self.successes / self.done:.0f} %")
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def _subdir(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]", "-", name) or "checkpoint"
 
@@ -73,19 +100,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out)
     for info in checkpoints:
         target = out / _subdir(info.trial or info.path.name) if len(checkpoints) > 1 else out
-        try:
-            result = evaluate_checkpoint(
-                info,
-                target,
-                episodes=args.episodes,
-                seed=args.seed,
-                env_id=args.env,
-                render=args.render,
-                num_workers=args.workers,
-            )
-        except ValueError as error:
-            print(f"error: {error}", file=sys.stderr)
-            return 2
+        with _Progress(args.episodes, f"{info.algorithm} {info.trial or info.path.name}") as bar:
+            try:
+                result = evaluate_checkpoint(
+                    info,
+                    target,
+                    episodes=args.episodes,
+                    seed=args.seed,
+                    env_id=args.env,
+                    render=args.render,
+                    num_workers=args.workers,
+                    on_episodes=bar.update if bar.shown else None,
+                )
+            except ValueError as error:
+                print(f"error: {error}", file=sys.stderr)
+                return 2
         m = result.metrics
         print(
             f"{info.algorithm} {info.trial or info.path}: success "

@@ -421,10 +421,11 @@ def update_speed_summary() -> str:
     out = []
     for preset, obs, bf16, name in picks:
         (r,) = (r for r in _update_run() if r["preset"] == preset and r["obs"] == obs)
+        size, count = r["RLlib DV3 size (params)"].rstrip(")").split(" (")
         if bf16:
-            rllib = f"{r['bf16 vs RLlib']} ({r['RLlib DV3 size (params)']}, ours {r['params']})"
+            rllib = f"{r['bf16 vs RLlib']} ({size}, {count} parameters against our {r['params']})"
             if preset == "thesis":
-                rllib = f"{r['bf16 per param']} per parameter ({r['RLlib DV3 size (params)']})"
+                rllib = f"{r['bf16 per param']} per parameter ({size})"
             out.append((name, r["bf16 s/update"], r["bf16 vs baseline"], rllib))
         else:
             out.append((name, r["s/update"], r["speed-up vs baseline"], r["speed-up"]))

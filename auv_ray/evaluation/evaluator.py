@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,13 +53,16 @@ def evaluate_checkpoint(
     env_id: str | None = None,
     render: int = 4,
     num_workers: int | None = None,
+    on_episodes: Callable[[list[EpisodeRecord]], None] | None = None,
 ) -> EvaluationResult:
     """Run ``episodes`` episodes (seeds ``seed`` .. ``seed + episodes - 1``) of ``checkpoint``'s
     policy on ``env_id`` (default: the env it trained on, same env config) and write the report
     with pictures of the first ``render`` episodes into ``out_dir``.
 
     The episodes run the task as defined: episode limits the checkpoint trained with
-    (``max_episode_steps``, ``min_cumulative_reward``) are removed, and the report says so."""
+    (``max_episode_steps``, ``min_cumulative_reward``) are removed, and the report says so.
+    ``on_episodes``, when given, is called with the records of each episode as it finishes (for a
+    progress display); the numbers do not depend on it."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     if render < 0:
@@ -67,16 +71,18 @@ def evaluate_checkpoint(
     out.mkdir(parents=True, exist_ok=True)
     env = env_id or checkpoint.env_id
     env_config, removed = evaluation_env_config(checkpoint.env_config)
+    workers = num_workers or default_workers()
     jobs = split_jobs(
         checkpoint.module_path,
         env,
         env_config,
         episodes=episodes,
         base_seed=seed,
-        num_workers=num_workers or default_workers(),
+        num_workers=workers,
         record_below=render,
+        chunk_size=None if on_episodes is None else 1,
     )
-    records = run_jobs(jobs)
+    records = run_jobs(jobs, num_workers=workers, on_chunk=on_episodes)
     metrics = compute_metrics(records)
     header = {
         "checkpoint": str(checkpoint.path),

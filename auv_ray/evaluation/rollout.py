@@ -2,14 +2,16 @@
 
 Episode ``i`` resets the env with seed ``S + i`` and reseeds the policy with it, so the numbers
 depend only on ``S`` and the episode count, never on how episodes are spread over workers.
-Workers are Ray tasks when Ray is running, else processes of a spawn pool (each loads the
-RLModule once and runs a contiguous chunk of episodes).
+Workers are Ray tasks when Ray is running, else processes of a spawn pool; each runs contiguous
+chunks of episodes and loads the RLModule once per process. Small chunks (``chunk_size``) let the
+caller follow the episodes as they finish.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,16 +50,28 @@ def _scene_of(env) -> Any:
     return getattr(env.unwrapped, "scene", None)
 
 
+_LOADED: dict[str, Any] = {}  # this process's policy, by module path (one at a time)
+
+
+def _policy(module_path: str, action_space: Any) -> Any:
+    """The policy of ``module_path``, loaded once per process; ``reset`` reseeds it per episode."""
+    from auv_ray.evaluation.policy import ModulePolicy
+
+    if module_path not in _LOADED:
+        _LOADED.clear()
+        _LOADED[module_path] = ModulePolicy.from_checkpoint(module_path, action_space)
+    return _LOADED[module_path]
+
+
 def run_job(job: EpisodeJob) -> list[EpisodeRecord]:
     """Run ``job``'s episodes in this process."""
 
-    from auv_ray.evaluation.policy import ModulePolicy
     from auv_ray.experiments.environments import make_experiment_env
     from auv_ray.experiments.threads import limit_torch_threads
 
     limit_torch_threads()
     env = make_experiment_env(job.env_id, job.env_config, inject_faults=False)
-    policy = ModulePolicy.from_checkpoint(job.module_path, env.action_space)
+    policy = _policy(job.module_path, env.action_space)
     records = []
     for index in job.indices:
         seed = job.base_seed + index
@@ -96,10 +110,12 @@ def split_jobs(
     base_seed: int,
     num_workers: int,
     record_below: int,
+    chunk_size: int | None = None,
 ) -> list[EpisodeJob]:
-    """Contiguous chunks of episode indices, one per worker."""
+    """Contiguous chunks of episode indices: one per worker, or of ``chunk_size`` episodes."""
     num_workers = max(1, min(num_workers, episodes))
-    bounds = np.linspace(0, episodes, num_workers + 1).round().astype(int)
+    num_chunks = num_workers if chunk_size is None else -(-episodes // max(1, chunk_size))
+    bounds = np.linspace(0, episodes, num_chunks + 1).round().astype(int)
     return [
         EpisodeJob(
             str(module_path),
@@ -114,17 +130,38 @@ def split_jobs(
     ]
 
 
-def run_jobs(jobs: list[EpisodeJob]) -> list[EpisodeRecord]:
-    """Run ``jobs`` on Ray tasks (Ray running), a spawn process pool (several jobs), or here."""
+def run_jobs(
+    jobs: list[EpisodeJob],
+    num_workers: int | None = None,
+    on_chunk: Callable[[list[EpisodeRecord]], None] | None = None,
+) -> list[EpisodeRecord]:
+    """Run ``jobs`` on Ray tasks (Ray running), a spawn process pool (several workers), or here,
+    at most ``num_workers`` at a time (default: all); ``on_chunk`` sees each job's records as the
+    job finishes."""
     import ray
+
+    workers = max(1, min(len(jobs), num_workers or len(jobs)))
+    chunks: list[list[EpisodeRecord]] = []
+
+    def finished(chunk: list[EpisodeRecord]) -> None:
+        chunks.append(chunk)
+        if on_chunk is not None:
+            on_chunk(chunk)
 
     if ray.is_initialized():
         task = ray.remote(num_cpus=1)(run_job)
-        chunks = ray.get([task.remote(job) for job in jobs])
-    elif len(jobs) > 1:
+        waiting, running = list(jobs), []
+        while waiting or running:
+            while waiting and len(running) < workers:
+                running.append(task.remote(waiting.pop(0)))
+            ready, running = ray.wait(running, num_returns=1)
+            finished(ray.get(ready[0]))
+    elif workers > 1:
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
-            chunks = list(pool.map(run_job, jobs))
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+            for future in concurrent.futures.as_completed([pool.submit(run_job, j) for j in jobs]):
+                finished(future.result())
     else:
-        chunks = [run_job(job) for job in jobs]
+        for job in jobs:
+            finished(run_job(job))
     return sorted((r for chunk in chunks for r in chunk), key=lambda r: r.index)
