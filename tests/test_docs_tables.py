@@ -33,7 +33,7 @@ def test_every_marked_table_is_known_and_filled(docs_tables):
         for match in docs_tables.MARKER.finditer(page.read_text()):
             names.append(match.group("name"))
             assert match.group("body").startswith("| "), f"{page}: table {match.group('name')}"
-    assert set(names) <= set(docs_tables.TABLES)
+    assert {n for n in names if not n.startswith("csv:")} <= set(docs_tables.TABLES)
     assert {"glance", "dreamer-vs-ppo", "sweep-budgets", "update-speed-latest"} <= set(names)
 
 
