@@ -3,11 +3,14 @@
 Reads every Tune trial under ``RESULTS_DIR`` (``progress.csv``/``params.json``, see
 ``auv_ray.interpret.tune_results``) and writes under ``--out``:
 
-- ``learning_curves.png``: success rate, collision rate and episode return against env steps, one
-  line per algorithm (mean across seeds on a common env-step grid, shaded min–max across seeds),
-  with the published numbers as labelled reference lines: Brudeli 2023 (DreamerV2, 76.8 % success
-  and 22.4 % collisions after 1.3 M steps, 500 evaluation episodes) and Meyer et al. (PPO, 84–100 %
-  success, static obstacles only). They are the papers' numbers, not this sweep's.
+- ``learning_curves.png``, on a log env-step axis: the success of each trial's best checkpoint
+  on the held-out episodes the sweep evaluates after training (Wilson intervals; one marker per
+  trial at its env steps, one per algorithm pooled), with the published numbers as labelled
+  references: Brudeli 2023 (DreamerV2, 76.8 % success after 1.3 M steps, 500 evaluation
+  episodes) and Meyer et al. (PPO, 84–100 % success, static obstacles only), the papers' numbers,
+  not this sweep's. Beside it the *training means* of path progress and episode return, one line
+  per algorithm (mean across seeds on a common env-step grid, shaded min–max across seeds);
+  training success is not drawn, since training episodes cut short can never succeed.
 - ``comparison.md`` / ``comparison.json``: final numbers per algorithm and per trial (seed,
   iterations, env steps, wall time). Where the sweep evaluated its trials' best checkpoints on
   held-out seeds (``evaluation_episodes``), success, collision and return are those evaluations:
@@ -36,9 +39,8 @@ from auv_ray.interpret.tune_results import TrialCurves, load_sweep
 FINAL_METRICS = ("success_rate", "collision_rate", "episode_return")
 RATE_METRICS = ("success_rate", "collision_rate")
 CURVE_PANELS = (
-    ("success_rate", "success rate"),
-    ("collision_rate", "collision rate"),
-    ("episode_return", "episode return (raw)"),
+    ("progress", "training mean: path progress"),
+    ("episode_return", "training mean: episode return (raw)"),
 )
 PUBLISHED = {
     "thesis_dreamerv2": {
@@ -94,14 +96,100 @@ def curve_on_grid(trials: list[TrialCurves], metric: str) -> tuple[np.ndarray, n
     return grid, np.asarray(rows)
 
 
+def steps_label(value: float, _position: object = None) -> str:
+    """An env-step tick: 500, 20 k, 1.3 M."""
+    for scale, unit in ((1e6, " M"), (1e3, " k")):
+        if abs(value) >= scale:
+            return f"{value / scale:g}{unit}"
+    return f"{value:g}"
+
+
+def _log_steps_axis(ax) -> None:
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(FuncFormatter(steps_label))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("env steps (log scale)")
+    ax.grid(alpha=0.3, which="both")
+
+
+def _error_bar(ax, steps: float, estimate: Estimate, **style) -> None:
+    below, above = estimate.value - estimate.ci_low, estimate.ci_high - estimate.value
+    ax.errorbar([steps], [estimate.value], yerr=[[below], [above]], linestyle="none", **style)
+
+
+def _plot_evaluations(ax, groups: dict[str, list[TrialCurves]]) -> None:
+    """Held-out success per trial and pooled per algorithm, with Wilson intervals."""
+    shown = False
+    for index, (algorithm, trials) in enumerate(groups.items()):
+        evaluated = [(t, e) for t in trials if (e := _evaluation_of(t)) is not None]
+        if not evaluated:
+            continue
+        shown = True
+        for trial, evaluation in evaluated:
+            estimate = pooled_evaluation([evaluation])["success_rate"]
+            _error_bar(
+                ax,
+                trial.final("env_steps"),
+                estimate,
+                color=f"C{index}",
+                marker="o",
+                markersize=4,
+                alpha=0.45,
+                capsize=2,
+            )
+        pooled = pooled_evaluation([e for _, e in evaluated])["success_rate"]
+        steps = float(np.mean([t.final("env_steps") for t, _ in evaluated]))
+        _error_bar(
+            ax,
+            steps,
+            pooled,
+            color=f"C{index}",
+            marker="D",
+            markersize=8,
+            capsize=4,
+            label=f"{algorithm}: {100 * pooled.value:.0f} % of {pooled.n} episodes "
+            f"({len(evaluated)} trials)",
+        )
+    low, high = PUBLISHED["meyer_ppo"]["success_rate_range"]
+    ax.axhspan(
+        low, high, color="grey", alpha=0.15, label=PUBLISHED["meyer_ppo"]["label"] + " (84–100 %)"
+    )
+    thesis = PUBLISHED["thesis_dreamerv2"]
+    ax.plot(
+        [thesis["env_steps"]],
+        [thesis["success_rate"]],
+        marker="*",
+        markersize=11,
+        color="black",
+        linestyle="none",
+        label=f"{thesis['label']} ({100 * thesis['success_rate']:.1f} %)",
+    )
+    if not shown:
+        ax.text(
+            0.5,
+            0.5,
+            "no held-out evaluation in this sweep\n(evaluation_episodes: 0)",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=9,
+        )
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylabel("success on held-out episodes")
+    ax.set_title("each trial's best checkpoint, evaluated after training", fontsize=9)
+
+
 def plot_learning_curves(groups: dict[str, list[TrialCurves]], path: Path, title: str) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(CURVE_PANELS), figsize=(15, 4.2), dpi=90)
-    for ax, (metric, ylabel) in zip(axes, CURVE_PANELS, strict=True):
+    fig, axes = plt.subplots(1, 1 + len(CURVE_PANELS), figsize=(15, 4.2), dpi=90)
+    _plot_evaluations(axes[0], groups)
+    for ax, (metric, ylabel) in zip(axes[1:], CURVE_PANELS, strict=True):
         for index, (algorithm, trials) in enumerate(groups.items()):
             grid, values = curve_on_grid(trials, metric)
             if not np.isfinite(values).any():
@@ -111,32 +199,21 @@ def plot_learning_curves(groups: dict[str, list[TrialCurves]], path: Path, title
                 warnings.simplefilter("ignore", RuntimeWarning)
                 mean = np.nanmean(values, axis=0)
                 low, high = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
-            ax.plot(grid, mean, color=colour, label=f"{algorithm} (mean of {len(trials)} seeds)")
-            ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
-        if metric == "success_rate":
-            low, high = PUBLISHED["meyer_ppo"]["success_rate_range"]
-            ax.axhspan(
-                low,
-                high,
-                color="grey",
-                alpha=0.15,
-                label=PUBLISHED["meyer_ppo"]["label"] + " (84–100 %)",
+            shown = grid > 0  # the log axis starts at the first env step
+            label = f"{algorithm} (mean of {len(trials)} seeds, band min–max)"
+            ax.plot(grid[shown], mean[shown], color=colour, label=label)
+            ax.fill_between(
+                grid[shown], low[shown], high[shown], color=colour, alpha=0.2, linewidth=0
             )
-        if metric in ("success_rate", "collision_rate"):
-            value = PUBLISHED["thesis_dreamerv2"][metric]
-            ax.axhline(
-                value,
-                color="black",
-                linestyle="--",
-                linewidth=1.0,
-                label=f"{PUBLISHED['thesis_dreamerv2']['label']} ({100 * value:.1f} %)",
-            )
+        if metric == "progress":
             ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel("env steps")
         ax.set_ylabel(ylabel)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle(title + "  (band: min–max across seeds)", fontsize=10)
+        ax.set_title("training episodes (may be cut short by training-only limits)", fontsize=9)
+    for ax in axes:
+        _log_steps_axis(ax)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -313,7 +390,9 @@ def run(results_dir: str | Path, out_dir: str | Path | None = None) -> dict:
     out = Path(out_dir) if out_dir is not None else results_dir / "comparison"
     out.mkdir(parents=True, exist_ok=True)
     plot_learning_curves(
-        groups, out / "learning_curves.png", f"Learning curves: {results_dir.name}"
+        groups,
+        out / "learning_curves.png",
+        f"{results_dir.name}: held-out evaluation and training means",
     )
     summary = summarise(groups)
     (out / "comparison.md").write_text(markdown_report(summary, results_dir))

@@ -14,6 +14,7 @@ the pages that differ (``tests/test_docs_tables.py`` fails on any).
 
     python scripts/docs_tables.py            # rewrite the tables in place
     python scripts/docs_tables.py --check    # exit 1 and name the stale pages
+    python scripts/docs_tables.py --figure   # also redraw the README's picture (matplotlib)
 """
 
 from __future__ import annotations
@@ -676,6 +677,75 @@ TABLES: dict[str, Callable[[], str]] = {
 }
 
 
+def glance_figure(path: Path = ROOT / "docs" / "img" / "results_at_a_glance.png") -> Path:
+    """The README's picture: pooled held-out success against env steps (log), both experiments.
+
+    DreamerV2 against PPO at equal env steps (four seeds, 200 episodes per point) and the quick
+    ``seeds`` job (two seeds, 100 episodes per point), with 95 % Wilson intervals, and the
+    thesis's published DreamerV2 result as a labelled reference.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from auv_ray.compare import PUBLISHED, steps_label
+
+    fig, ax = plt.subplots(figsize=(8, 4.2), dpi=100)
+    colours = {"dreamerv2": "C3", "ppo": "C0"}
+    names = {"dreamerv2": "DreamerV2", "ppo": "PPO"}
+    rows = _comparison()
+    for algo in ("dreamerv2", "ppo"):
+        points = []
+        for milestone in sorted({float(r["milestone"]) for r in rows if r["algorithm"] == algo}):
+            at = [r for r in rows if r["algorithm"] == algo and float(r["milestone"]) == milestone]
+            wins = sum(round(float(r["successes"])) for r in at)
+            total = sum(int(float(r["episodes"])) for r in at)
+            steps = sum(float(r["env_steps"]) for r in at) / len(at)
+            points.append((steps, wilson_interval(wins, total)))
+        _draw(ax, points, colours[algo], "o-", f"{names[algo]}, equal env steps, 4 seeds")
+    for algo, name in (("dreamerv2", "DreamerV2"), ("ppo", "PPO")):
+        mine = [r for r in _seeds_quick() if r["algorithm"] == name]
+        wins = sum(round(float(r["success_rate"]) * int(r["eval_episodes"])) for r in mine)
+        total = sum(int(r["eval_episodes"]) for r in mine)
+        steps = sum(float(r["env_steps"]) for r in mine) / len(mine)
+        _draw(
+            ax,
+            [(steps, wilson_interval(wins, total))],
+            colours[algo],
+            "D",
+            f"{name}, the quick seeds job, 2 seeds",
+        )
+    thesis = PUBLISHED["thesis_dreamerv2"]
+    ax.plot(
+        [thesis["env_steps"]],
+        [thesis["success_rate"]],
+        "k*",
+        markersize=12,
+        label=f"{thesis['label']} ({100 * thesis['success_rate']:.1f} %)",
+    )
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(steps_label))
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel("env steps (log scale)")
+    ax.set_ylabel("success on held-out episodes")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title("MovingObstacles-v0: pooled held-out success, 95 % Wilson intervals", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
+def _draw(ax, points: list, colour: str, style: str, label: str) -> None:
+    steps = [s for s, _ in points]
+    values = [e.value for _, e in points]
+    errors = [[e.value - e.ci_low for _, e in points], [e.ci_high - e.value for _, e in points]]
+    ax.errorbar(steps, values, yerr=errors, fmt=style, color=colour, capsize=3, label=label)
+
+
 def pages(root: Path = ROOT) -> list[Path]:
     """Every Markdown page that may hold a generated table."""
     found = []
@@ -721,7 +791,12 @@ def stale_pages(root: Path = ROOT) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="report stale pages, change none")
+    parser.add_argument(
+        "--figure", action="store_true", help="also redraw docs/img/results_at_a_glance.png"
+    )
     args = parser.parse_args(argv)
+    if args.figure:
+        print(f"wrote {glance_figure().relative_to(ROOT)}")
     if args.check:
         stale = stale_pages()
         for path in stale:

@@ -25,6 +25,7 @@ METRIC_KEYS: dict[str, tuple[str, ...]] = {
     "success_rate": ("env_runners/success_rate", "success_rate"),
     "collision_rate": ("env_runners/collision_rate", "collision_rate"),
     "episode_return": ("env_runners/episode_return_mean", "episode_return_mean"),
+    "progress": ("env_runners/progress_mean", "progress_mean"),
     "time_total_s": ("time_total_s",),
     "training_iteration": ("training_iteration",),
 }
