@@ -15,6 +15,7 @@ export WANDB_MODE ?= disabled
 # ~/.ray/auth_token on first use, no step needed; a cluster joined by --address needs its token.
 export RAY_AUTH_MODE ?= token
 export RAY_USAGE_STATS_ENABLED ?= 0
+export NO_MKDOCS_2_WARNING ?= 1
 
 .PHONY: venv test test-fast test-slow run lint docs docs-serve benchmarks clean
 
