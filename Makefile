@@ -15,8 +15,9 @@ export WANDB_MODE ?= disabled
 # ~/.ray/auth_token on first use, no step needed; a cluster joined by --address needs its token.
 export RAY_AUTH_MODE ?= token
 export RAY_USAGE_STATS_ENABLED ?= 0
+export NO_MKDOCS_2_WARNING ?= 1
 
-.PHONY: venv test test-fast test-slow run lint typecheck benchmarks clean
+.PHONY: venv test test-fast test-slow run lint typecheck docs docs-serve benchmarks clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -51,9 +52,19 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/python -m mypy auv_ray
 
+## The documentation site: tables regenerated from benchmarks/results/ and the sweep files, then
+## built offline into site/ (strict: a broken link or a missing page is an error).
+docs: $(STAMP)
+	$(BIN)/python scripts/docs_tables.py
+	$(BIN)/python -m mkdocs build --strict
+
+docs-serve: $(STAMP)
+	$(BIN)/python scripts/docs_tables.py
+	$(BIN)/python -m mkdocs serve
+
 benchmarks: $(STAMP)
 	$(BIN)/python benchmarks/env_step.py
 	$(BIN)/python benchmarks/dreamer_update.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache
+	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache site
