@@ -68,6 +68,7 @@ nav:
       - DreamerV2 ablation on PathFollowing: experiments/ablation.md
       - Path following, three seeds: experiments/path-following.md
       - DreamerV2 against PPO on MovingObstacles: experiments/dreamer-vs-ppo.md
+      - Corner cutting and the look-ahead point: experiments/corner-cutting.md
       - The seeds main job: experiments/seeds-quick.md
       - bfloat16 against float32: experiments/bfloat16.md
       - Update speed: update_speed.md

@@ -71,8 +71,9 @@ class _Progress:
     def update(self, records) -> None:
         self.done += len(records)
         self.successes += sum(bool(r.outcome.success) for r in records)
-        self.bar.update(len(records))
-        self.bar.set_postfix_str(f"success {100 * self.successes / self.done:.0f} %")
+        if self.bar is not None:
+            self.bar.update(len(records))
+            self.bar.set_postfix_str(f"success {100 * self.successes / self.done:.0f} %")
 
     def __enter__(self) -> _Progress:
         return self

@@ -262,6 +262,84 @@ def dreamer_vs_ppo_pooled() -> str:
     return _table(("algorithm", "env steps", "seeds", "episodes", "success [95 % CI]"), out)
 
 
+def _image_curves() -> dict[int, list[dict[str, str]]]:
+    folder = RESULTS / "dreamer_vs_ppo_moving_obstacles" / "curves"
+    return {
+        int(path.stem.rsplit("seed", 1)[1]): _rows(path)
+        for path in sorted(folder.glob("dreamerv2_image_kl0.1_seed*.csv"))
+    }
+
+
+#: The comparison's DreamerV2 milestones; PPO's lie a few hundred env steps past them.
+MILESTONES = (11010, 25010, 49010)
+
+
+def dreamer_image() -> str:
+    """Image + dense DreamerV2 per seed at its 50-episode evaluations, beside the vector DreamerV2
+    and PPO of the comparison pooled at the same milestone."""
+    curves = _image_curves()
+    comparison = _comparison()
+    out = []
+    for rank, steps in enumerate(MILESTONES):
+        wide = [
+            r
+            for seed in sorted(curves)
+            for r in curves[seed]
+            if int(r["env_steps"]) == steps and r["eval_episodes"] == "50"
+        ]
+        if len(wide) != len(curves):
+            continue  # not every seed got there yet
+        cells = [
+            f"{_pct(float(r['eval_success_rate']))}, {_signed(float(r['eval_return_mean']))}"
+            for r in wide
+        ]
+        counts = [{"wins": float(r["eval_success_rate"]) * 50, "n": 50} for r in wide]
+        pooled = [_pooled(counts, "wins", "n")[0]]
+        for algo in ("dreamerv2", "ppo"):
+            mine = [r for r in comparison if r["algorithm"] == algo]
+            milestone = sorted({float(r["milestone"]) for r in mine})[rank]
+            at = [r for r in mine if float(r["milestone"]) == milestone]
+            pooled.append(_pooled(at, "successes", "episodes")[0])
+        out.append((f"{steps:,}", *cells, *pooled))
+    header = ["env steps", *(f"image seed {s}" for s in sorted(curves)), "image, pooled"]
+    header += ["vector DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
+    return _table(header, out)
+
+
+def corner_cutting() -> str:
+    """``benchmarks/corner_cutting.py``: the LOS controller in both look-ahead modes."""
+    rows = _rows(RESULTS / "corner_cutting" / "los.csv")
+    along = {
+        r["env"]: float(r["cte_near_corners_m_mean"]) for r in rows if r["lookahead_mode"] == "path"
+    }
+    out = []
+    for r in rows:
+        near = float(r["cte_near_corners_m_mean"])
+        change = f"{100 * (near / along[r['env']] - 1):+.0f} %"
+        if r["lookahead_mode"] == "path":
+            change = "–"
+        out.append(
+            (
+                r["env"].split("/")[-1],
+                r["lookahead_mode"],
+                r["episodes"],
+                _success(r, "success_rate"),
+                _pct(float(r["collision_rate"])),
+                _signed(float(r["return_mean"])),
+                f"{float(r['cte_m_mean']):.1f} {_ci_m(r, 'cte_m')}",
+                f"{near:.1f} {_ci_m(r, 'cte_near_corners_m')}",
+                change,
+            )
+        )
+    header = ("env", "look-ahead", "episodes", "success [95 % CI]", "collisions", "return")
+    header += ("mean abs. CTE [m]", "within 100 m of a corner [m]", "near corners vs path")
+    return _table(header, out)
+
+
+def _ci_m(row: dict[str, str], stem: str) -> str:
+    return f"[{float(row[stem + '_ci_low']):.1f}, {float(row[stem + '_ci_high']):.1f}]"
+
+
 def _seeds_quick() -> list[dict[str, str]]:
     return _rows(RESULTS / "seeds_quick" / "trials.csv")
 
@@ -659,6 +737,8 @@ TABLES: dict[str, Callable[[], str]] = {
     "pendulum": pendulum,
     "dreamer-vs-ppo": dreamer_vs_ppo,
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
+    "dreamer-image": dreamer_image,
+    "corner-cutting": corner_cutting,
     "seeds-quick-trials": seeds_quick_trials,
     "seeds-quick-pooled": seeds_quick_pooled,
     "bf16-versions": bf16_versions,

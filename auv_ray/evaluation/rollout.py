@@ -150,7 +150,8 @@ def run_jobs(
 
     if ray.is_initialized():
         task = ray.remote(num_cpus=1)(run_job)
-        waiting, running = list(jobs), []
+        waiting: list[EpisodeJob] = list(jobs)
+        running: list[Any] = []
         while waiting or running:
             while waiting and len(running) < workers:
                 running.append(task.remote(waiting.pop(0)))

@@ -182,7 +182,7 @@ def _kill_then_resume_at_2(killed_trial, resumed_trial) -> None:
     killed = ResumeSafeTBXLoggerCallback()
     for i in (1, 2, 3):
         killed.on_trial_result(0, [], killed_trial, _result(i, "killed"))
-    killed._trial_writer[killed_trial].flush()
+    killed._trial_writer[killed_trial].close()  # its points reached the disk (close waits)
     resumed = ResumeSafeTBXLoggerCallback()
     resumed.on_trial_result(0, [], resumed_trial, _result(2, "resumed") | {"nested": {"loss": 2.0}})
     resumed.on_trial_complete(0, [], resumed_trial)
