@@ -405,13 +405,24 @@ def plot_summary(summary: dict[str, np.ndarray], context: int, path: Path) -> Pa
                 linestyle=":",
                 label=empty_label,
             )
-        ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
         ax.set_xlabel("step (imagination starts after the shaded context)")
         ax.set_title(
             f"{title}, mean ± std over {int(summary['episodes'].max())} episodes", fontsize=9
         )
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _finish_axes(ax, context)
+    return _save(fig, path)
+
+
+def _finish_axes(ax, context: int) -> None:
+    """The context shaded, a grid and the legend."""
+    ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -463,16 +474,11 @@ def plot_class_summary(classes: dict, context: int, path: Path) -> Path:
         ):
             if column in classes and np.isfinite(classes[column]).any():
                 ax.plot(classes["step"], classes[column], linestyle=style, label=label)
-        ax.axvspan(-0.5, context - 0.5, color="tab:blue", alpha=0.1, label="context (posterior)")
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(name.replace("_", " "), fontsize=9)
         ax.set_xlabel("step")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+        _finish_axes(ax, context)
+    return _save(fig, path)
 
 
 def _marks(n_steps: int, context: int) -> list[int]:
