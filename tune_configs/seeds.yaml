@@ -97,7 +97,7 @@ budgets:
           train_every: 5              # official 5; every 10 (the old setting) was at 0 % by 6 k
           replay_capacity: 200000     # 148 B/row, 30 MB per trial (checked at setup)
           # precision: bfloat16       # ~30 % less wall time where the CPU has AMX or AVX-512 BF16
-          #                           # (README, "Update speed"); emulated, slower, elsewhere
+          #                           # (docs/update_speed.md); emulated, slower, elsewhere
         reporting: {min_sample_timesteps_per_iteration: 1000}
       ppo:
         env_runners: {num_envs_per_env_runner: 4}
