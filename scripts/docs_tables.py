@@ -306,6 +306,17 @@ def dreamer_image() -> str:
     return _table(header, out)
 
 
+def dreamer_settings() -> str:
+    """Every DreamerV2 hyperparameter: default, allowed values, meaning (``settings.SETTINGS``)."""
+    from auv_ray.algorithms.dreamerv2.settings import SETTINGS
+
+    rows = [
+        (f"`{name}`", f"`{setting.default!r}`", setting.rule.allowed(), setting.doc)
+        for name, setting in SETTINGS.items()
+    ]
+    return _table(("setting", "default", "allowed", "meaning"), rows)
+
+
 def corner_cutting() -> str:
     """``benchmarks/corner_cutting.py``: the LOS controller in both look-ahead modes."""
     rows = _rows(RESULTS / "corner_cutting" / "los.csv")
@@ -739,6 +750,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
     "dreamer-image": dreamer_image,
     "corner-cutting": corner_cutting,
+    "dreamer-settings": dreamer_settings,
     "seeds-quick-trials": seeds_quick_trials,
     "seeds-quick-pooled": seeds_quick_pooled,
     "bf16-versions": bf16_versions,
