@@ -25,8 +25,8 @@ from pathlib import Path
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import numpy as np  # noqa: E402
+from dreamer_ablation import EVAL_SEED  # noqa: E402  (the held-out seeds of every benchmark)
 
-EVAL_SEED = 500_000  # evaluation episode i uses seed EVAL_SEED + i (as every learning benchmark)
 ENVS = ("auv_ray/PathFollowing-v0", "auv_ray/MovingObstacles-v0")
 MODES = ("path", "tangent")
 COLUMNS = (
