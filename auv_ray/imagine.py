@@ -115,6 +115,8 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
     """Act with the model's policy (mode) for up to ``n_steps`` observations."""
     import torch
 
+    from auv_ray.evaluation.policy import batch_of_one
+
     obs, _ = env.reset(seed=seed)
     extras = _ImageExtras(env) if isinstance(obs, dict) and "image" in obs else None
     state = model.initial_state(1)
@@ -126,7 +128,7 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
             label_map, empty = extras()
             labels.append(label_map)
             empty_images.append(empty)
-        action, state = model.act(_batch_of_one(obs), state, is_first, explore=False)
+        action, state = model.act(batch_of_one(obs), state, is_first, explore=False)
         is_first = torch.zeros(1)
         action_np = action[0].numpy()
         actions.append(action_np)
@@ -143,14 +145,6 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
         labels=np.stack(labels) if labels else None,
         empty_images=np.stack(empty_images) if empty_images else None,
     )
-
-
-def _batch_of_one(obs):
-    import torch
-
-    if isinstance(obs, dict):
-        return {k: torch.as_tensor(np.asarray(v)).unsqueeze(0) for k, v in obs.items()}
-    return torch.as_tensor(np.asarray(obs)).unsqueeze(0)
 
 
 def imagine_window(model, window: EpisodeWindow, context: int) -> dict[str, np.ndarray]:

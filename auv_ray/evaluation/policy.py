@@ -50,7 +50,7 @@ class ModulePolicy:
             reseed(seed)
 
     def act(self, obs: Any) -> np.ndarray:
-        batch: dict[str, Any] = {Columns.OBS: _batch_of_one(obs)}
+        batch: dict[str, Any] = {Columns.OBS: batch_of_one(obs)}
         if self._stateful:
             batch[Columns.STATE_IN] = self._state
             batch["is_first"] = torch.tensor([1.0 if self._is_first else 0.0])
@@ -94,7 +94,8 @@ def greedy_episodes(
     return returns, successes
 
 
-def _batch_of_one(obs: Any) -> Any:
+def batch_of_one(obs: Any) -> Any:
+    """An observation (array or dict of arrays) as a batch of one torch tensor per key."""
     if isinstance(obs, dict):
-        return {k: _batch_of_one(v) for k, v in obs.items()}
+        return {k: batch_of_one(v) for k, v in obs.items()}
     return torch.from_numpy(np.ascontiguousarray(obs)).unsqueeze(0)
