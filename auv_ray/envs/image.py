@@ -137,11 +137,41 @@ class EgoImageRenderer:
             *self._obstacle_pieces(scene, position),
             ("polygon", OWN_VESSEL_RGB, np.asarray(scene.own_hull_m, dtype=float), 0.0),
         ]
+        return self._draw(pieces, WATER_RGB, position, scene.heading_rad)
+
+    def obstacle_labels(self, scene: Scene) -> np.ndarray:
+        """[size, size] int32 map of which obstacle each pixel of ``render(scene)`` shows.
+
+        0 where the image shows no obstacle, ``k + 1`` for static obstacle ``k`` and
+        ``n_static + m + 1`` for vessel ``m`` (indices into the scene's arrays). Drawn with the
+        same transform and primitives as the image, the own vessel on top, so a pixel has a
+        label exactly where the image has that obstacle's colour.
+        """
+        position = np.asarray(scene.position_m, dtype=float)
+        labels = self._obstacle_indices(scene, position)
+        pieces: list[_Piece] = [
+            (kind, (label & 0xFF, label >> 8, 0), points, radius_px)  # the label as a colour
+            for (kind, _, points, radius_px), label in zip(
+                self._obstacle_pieces(scene, position), labels, strict=True
+            )
+        ]
+        pieces.append(("polygon", (0, 0, 0), np.asarray(scene.own_hull_m, dtype=float), 0.0))
+        rgb = self._draw(pieces, (0, 0, 0), position, scene.heading_rad).astype(np.int32)
+        return rgb[..., 0] + (rgb[..., 1] << 8)
+
+    def _draw(
+        self,
+        pieces: list[_Piece],
+        background: tuple[int, int, int],
+        position: np.ndarray,
+        heading_rad: float,
+    ) -> np.ndarray:
+        """``pieces`` drawn in order over ``background``: every point transformed in one go."""
         all_pixels = self._int_pixels(
-            np.concatenate([points for _, _, points, _ in pieces]), position, scene.heading_rad
+            np.concatenate([points for _, _, points, _ in pieces]), position, heading_rad
         )
         pygame, surface = self._pygame, self._surface
-        surface.fill(WATER_RGB)
+        surface.fill(background)
         start = 0
         for kind, colour, points, radius_px in pieces:
             pixels = all_pixels[start : start + points.shape[0]]
@@ -153,36 +183,6 @@ class EgoImageRenderer:
             else:
                 pygame.draw.circle(surface, colour, pixels[0], radius_px)
         return surface_to_array(pygame, surface)
-
-    def obstacle_labels(self, scene: Scene) -> np.ndarray:
-        """[size, size] int32 map of which obstacle each pixel of ``render(scene)`` shows.
-
-        0 where the image shows no obstacle, ``k + 1`` for static obstacle ``k`` and
-        ``n_static + m + 1`` for vessel ``m`` (indices into the scene's arrays). Drawn with the
-        same transform and primitives as the image, the own vessel on top, so a pixel has a
-        label exactly where the image has that obstacle's colour.
-        """
-        position = np.asarray(scene.position_m, dtype=float)
-        pieces = self._obstacle_pieces(scene, position)
-        labels = self._obstacle_indices(scene, position)
-        pieces.append(("polygon", (0, 0, 0), np.asarray(scene.own_hull_m, dtype=float), 0.0))
-        labels.append(0)
-        all_pixels = self._int_pixels(
-            np.concatenate([points for _, _, points, _ in pieces]), position, scene.heading_rad
-        )
-        pygame, surface = self._pygame, self._surface
-        surface.fill((0, 0, 0))
-        start = 0
-        for (kind, _, points, radius_px), label in zip(pieces, labels, strict=True):
-            pixels = all_pixels[start : start + points.shape[0]]
-            start += points.shape[0]
-            colour = (label & 0xFF, label >> 8, 0)
-            if kind == "polygon":
-                pygame.draw.polygon(surface, colour, pixels)
-            else:
-                pygame.draw.circle(surface, colour, pixels[0], radius_px)
-        rgb = surface_to_array(pygame, surface).astype(np.int32)
-        return rgb[..., 0] + (rgb[..., 1] << 8)
 
     def _path_pieces(self, scene: Scene, position: np.ndarray) -> list[_Piece]:
         """The path's runs inside the view; its thinning is cached per path array."""
