@@ -339,8 +339,10 @@ def _imagine_episodes(env, model, seeds, context, horizon, out: Path, pictures: 
         all_errors.append(errors)
         if counts is not None:
             all_counts.append(counts)
-            recall = image_metrics.rates(image_metrics.pooled_counts(all_counts))["path_recall"]
-            progress.set_postfix(path_recall=f"{np.nanmean(recall):.2f}")
+            if not progress.disable:  # re-pooling every episode is only worth it on a terminal
+                pooled = image_metrics.pooled_counts(all_counts)
+                recall = image_metrics.rates(pooled)["path_recall"]
+                progress.set_postfix(path_recall=f"{np.nanmean(recall):.2f}")
     return all_errors, all_counts
 
 
