@@ -330,6 +330,19 @@ class AUVEnv(gym.Env[Any, np.ndarray]):
         state["_scene_renderer"] = None
         return state
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Take a pickled state, also one from an older auv_ray: config keys added since get
+        their defaults (which reproduce the older behaviour) and the path corners are found
+        again, so a checkpoint written before them resumes."""
+        state = dict(state)
+        state["config"] = resolve_config(state["config"])
+        self.__dict__.update(state)
+        if "_path_corners_m" not in state:
+            scenario = state.get("_scenario")
+            self._path_corners_m = (
+                np.zeros(0) if scenario is None else scenario.path.corner_arclengths()
+            )
+
     # ------------------------------------------------------------------ internals
 
     def _sense(self) -> bool:

@@ -107,7 +107,10 @@ def restore_env_state(env, captured: list[dict[str, Any]]) -> None:
     if classes != [entry["class"] for entry in captured]:
         raise ValueError(f"env layers {classes} differ from the checkpoint's")
     for layer, entry in zip(layers, captured, strict=True):
-        layer.__dict__.update(entry["own"])
+        if hasattr(type(layer), "__setstate__"):  # the env says how it unpickles (and upgrades)
+            layer.__setstate__(entry["own"])
+        else:
+            layer.__dict__.update(entry["own"])
         for sub, sub_captured in zip(
             layer.__dict__.get("envs", []), entry.get("envs", []), strict=True
         ):

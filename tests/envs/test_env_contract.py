@@ -140,6 +140,46 @@ def test_pickled_env_continues_identically():
         _assert_same(env.step(action), clone.step(action))
 
 
+def _as_written_before_lookahead_modes_and_corners(state: dict) -> dict:
+    """``state`` as an auv_ray without ``lookahead_mode`` and path corners pickled it."""
+    older = dict(state)
+    older["config"] = {k: v for k, v in state["config"].items() if k != "lookahead_mode"}
+    del older["_path_corners_m"]
+    return older
+
+
+def test_state_from_an_older_version_continues_identically():
+    env = AUVEnv(config={"observation": {"vector": True}})
+    env.reset(seed=4)
+    for _ in range(5):
+        env.step(np.array([1.0, 0.2], dtype=np.float32))
+    older = _as_written_before_lookahead_modes_and_corners(env.__getstate__())
+    clone = AUVEnv.__new__(AUVEnv)
+    clone.__setstate__(older)
+    assert clone.config == env.config
+    np.testing.assert_array_equal(clone._path_corners_m, env._path_corners_m)
+    assert len(env._path_corners_m) > 0  # the check above compares something
+    for _ in range(20):
+        action = np.array([0.7, -0.3], dtype=np.float32)
+        _assert_same(env.step(action), clone.step(action))
+
+
+def test_exact_resume_restores_an_older_state_through_the_env():
+    from auv_ray.experiments.exact_resume import capture_env_state, restore_env_state
+
+    env = gym.make("auv_ray/MovingObstacles-v0", config={"observation": {"vector": True}})
+    env.reset(seed=9)
+    for _ in range(3):
+        env.step(np.array([1.0, 0.0], dtype=np.float32))
+    captured = capture_env_state(env)
+    captured[-1]["own"] = _as_written_before_lookahead_modes_and_corners(captured[-1]["own"])
+    fresh = gym.make("auv_ray/MovingObstacles-v0", config={"observation": {"vector": True}})
+    restore_env_state(fresh, captured)
+    for _ in range(10):
+        action = np.array([0.9, 0.5], dtype=np.float32)
+        _assert_same(env.step(action), fresh.step(action))
+
+
 def _make_in_subprocess(queue):
     import sys
 
