@@ -1,61 +1,20 @@
-# DreamerV2 KL-scale grid (paper tuning advice: beta in 0.1, 0.3, 1, 3) on auv_ray/MovingObstacles-v0.
-# The other settings are those of seeds.yaml (thesis Table 3.7 at the full budget).
+# DreamerV2 KL-scale grid (paper tuning advice: beta in 0.1, 0.3, 1, 3) on the thesis training
+# task: the DreamerV2 of seeds.yaml at each of its budgets (quick: the CPU settings on the vector
+# observation; full: thesis scale on the image; thesis: Table 3.7), with kl_scale searched.
+#   python -m auv_ray.tune --sweep dreamer_kl --budget quick   # 4 trials, ~1 h on 2 cores
+extends: seeds
 description: "DreamerV2 KL-scale grid (paper tuning advice: beta in 0.1, 0.3, 1, 3) on auv_ray/MovingObstacles-v0"
-env: auv_ray/MovingObstacles-v0
 seeds: 3
-checkpoint: {frequency: 10, num_to_keep: 2, at_end: true}
-max_failures: 3
+checkpoint: {num_to_keep: 2}
+evaluation_episodes: 0
 
 algorithms:
+  ppo: null                  # DreamerV2 only
   dreamerv2:
-    env_config:
-      observation: {image: true, lidar: false, vector: false}
-    env_runners: {num_env_runners: 0, num_envs_per_env_runner: 1}
-    training:
-      gamma: 0.995
-      lambda_: 0.95
-      horizon_H: 15
-      kl_balance: 0.8
-      kl_free_nats: 1.0
-      reward_transform: tanh
-    reporting: {min_sample_timesteps_per_iteration: 1000}
+    training: {kl_scale: null}
     search_space:
       kl_scale: [0.1, 0.3, 1.0, 3.0]
 
 budgets:
   quick:
-    # one seed per grid point, two trials side by side (~20 minutes on 2 cores)
-    seeds: 1
-    stop: {time_total_s: 420, num_env_steps_sampled_lifetime: 200000}
-    checkpoint: {frequency: 5}
-    algorithms:
-      dreamerv2:
-        training:
-          model_size: small
-          model_overrides: {deter: 64, hidden: 64, stoch: 16, classes: 16, cnn_depth: 8,
-                            mlp_units: 64, head_units: 64, actor_units: 64, critic_units: 64}
-          batch_size_B: 16
-          batch_length_L: 16
-          prefill_steps: 1000
-          training_ratio: 16
-          world_model_lr: 3.0e-4
-          actor_lr: 8.0e-5
-          critic_lr: 8.0e-5
-          replay_capacity: 100000   # 12328 B/row, 1.2 GB per trial (checked at setup)
-        reporting: {min_sample_timesteps_per_iteration: 250}
-  full:
-    stop: {num_env_steps_sampled_lifetime: 1300000}
-    checkpoint: {frequency: 50}
-    algorithms:
-      dreamerv2:
-        learners: {num_gpus_per_learner: 1}
-        training:
-          model_size: thesis
-          batch_size_B: 50
-          batch_length_L: 50
-          prefill_steps: 50000
-          train_every: 10
-          world_model_lr: 1.0e-5
-          actor_lr: 1.0e-5
-          critic_lr: 1.0e-5
-          replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)
+    seeds: 1                 # one seed per grid point, two trials side by side

@@ -31,27 +31,7 @@ algorithms:
       reward_transform: tanh
     reporting: {min_sample_timesteps_per_iteration: 1000}
   ppo:
-    env_config:
-      observation: {image: false, lidar: false, vector: true}   # dense + pooled rangefinder
-    env_runners: {num_env_runners: 0}
-    # Meyer et al. (stable-baselines PPO2, gym-auv run.py): n_steps 1024 x 8 workers = 8192
-    # steps per update, 32 minibatches (256 steps), 4 epochs, GAE lambda 0.98, gamma 0.999,
-    # entropy 0.01, lr 2e-4, clip 0.2, value coefficient 0.5, gradient norm 0.5.
-    training:
-      lr: 2.0e-4
-      gamma: 0.999
-      lambda_: 0.98
-      entropy_coeff: 0.01
-      clip_param: 0.2
-      vf_loss_coeff: 0.5
-      grad_clip: 0.5
-      use_kl_loss: false
-      vf_clip_param: 1000.0
-      num_epochs: 4
-    model:
-      fcnet_hiddens: [256, 128, 64]   # separate policy and value MLPs, as in Meyer's MlpPolicy
-      fcnet_activation: tanh
-      vf_share_layers: false
+    extends: blocks/ppo_meyer   # Meyer et al.'s PPO, 8 env runners (the full and thesis budgets)
 
 budgets:
   quick:
@@ -67,41 +47,18 @@ budgets:
     evaluation_episodes: 50
     algorithms:
       dreamerv2:
-        # The CPU settings that learn PathFollowing-v0 (tune_configs/path_following.yaml, found
-        # by benchmarks/dreamer_ablation.py), with the flat vector observation PPO gets: the
-        # image needs a GPU-sized budget. Each line that differs from the official DreamerV2
-        # defaults says why.
-        env_config:
-          observation: {image: false, lidar: false, vector: true}  # dense + pooled rangefinder
+        # The CPU settings that learn (blocks/dreamerv2_cpu.yaml, found by
+        # benchmarks/dreamer_ablation.py) with the flat vector observation PPO gets: the image
+        # needs a GPU-sized budget.
+        extends: blocks/dreamerv2_cpu
         # DreamerV2 stops on env steps, not on the clock: 8 minutes are ~7 k env steps here, where
         # it is still at 24 % and 0 %; its MovingObstacles curves reach 90 % on both seeds at 15 k
         # (benchmarks/results/dreamer_vs_ppo_moving_obstacles). The time limit only guards slow
         # machines; PPO keeps 8 minutes (~290 k env steps). Measured with this file: 78 % and 86 %
         # over 50 held-out episodes, PPO 90 % and 88 % (benchmarks/results/seeds_quick).
         stop: {num_env_steps_sampled_lifetime: 15000, time_total_s: 3600}
-        # 300-step training episodes: 11 starts per 3000 prefill steps instead of 3; without them
-        # 95 % but a slow, low-return policy (+23). Evaluation keeps the task's 2000 steps.
-        training_episode_limits: {max_episode_steps: 300}
-        env_runners: {rollout_fragment_length: 10}
-        training:
-          model_size: small
-          batch_size_B: 16
-          batch_length_L: 32          # official 50; shorter windows halve an update's CPU cost
-          gamma: 0.99                 # official 0.99; the thesis's 0.995 circled at full rudder (0 %)
-          actor_entropy: 1.0e-2       # official 2e-3; 3e-3 idles on some seeds (1 of 3 on PF)
-          return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
-          world_model_lr: 3.0e-4      # DMC learning rates (official dmc_proprio)
-          actor_lr: 8.0e-5
-          critic_lr: 8.0e-5
-          prefill_steps: 3000         # official 10000; 5000 left 202 updates by 6 k steps (0 %)
-          train_every: 5              # official 5; every 10 (the old setting) was at 0 % by 6 k
-          replay_capacity: 200000     # 148 B/row, 30 MB per trial (checked at setup)
-          # precision: bfloat16       # ~30 % less wall time where the CPU has AMX or AVX-512 BF16
-          #                           # (docs/update_speed.md); emulated, slower, elsewhere
-        reporting: {min_sample_timesteps_per_iteration: 1000}
       ppo:
-        env_runners: {num_envs_per_env_runner: 4}
-        training: {train_batch_size_per_learner: 4096, minibatch_size: 256}
+        extends: blocks/ppo_cpu     # 4 envs in the trial's process, 4096 steps per update
   full:
     # Thesis scale with the settings that learn here: the thesis model (~18 M parameters,
     # thesis Table 6.1) on the image + dense observation for 1.3 M env steps (thesis Table 3.7),
@@ -113,30 +70,19 @@ budgets:
     evaluation_episodes: 500   # as in the thesis
     algorithms:
       dreamerv2:
+        # The CPU settings that learn (blocks/dreamerv2_cpu.yaml) at thesis scale, on the image.
+        extends: blocks/dreamerv2_cpu
+        env_config:
+          observation: {image: true, lidar: false, vector: false}   # 64x64 RGB ego image + 7 dense
         learners: {num_gpus_per_learner: 1}   # one GPU per trial; drop this line for CPU nodes
-        # 300-step training episodes (the CPU runs: 11 starts per 3000 prefill steps instead of
-        # 3); evaluation keeps the task's 2000 steps
-        training_episode_limits: {max_episode_steps: 300}
-        env_runners: {rollout_fragment_length: 10}
         training:
           model_size: thesis          # ~18 M parameters (thesis Table 6.1)
-          batch_size_B: 16            # official DreamerV2
           batch_length_L: 50          # official DreamerV2 (the CPU runs use 32 to halve the cost)
-          gamma: 0.99                 # official; the thesis's 0.995 circled at full rudder (0 %)
-          actor_entropy: 1.0e-2       # official 2e-3; 3e-3 idles on some seeds (1 of 3 on PF)
-          return_normalization: true  # DreamerV3 eq. 7, off in V2: 2 of 3 seeds at 100 %, 1 without
-          world_model_lr: 3.0e-4      # official dmc_vision/dmc_proprio (thesis: 1e-5 for all)
-          actor_lr: 8.0e-5
-          critic_lr: 8.0e-5
           kl_scale: 0.1               # official Atari (DMC 1.0): an obstacle is worth a few nats
           #                           # of reconstruction, about what encoding it costs at 1.0;
           #                           # at 1.0 the CPU image model drew no obstacle by 12 k steps
-          prefill_steps: 3000         # the CPU runs (official 10000)
-          train_every: 5              # official
           replay_capacity: 500000     # 12328 B/row, 6.2 GB per trial (checked at setup)
-      ppo:
-        env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
-        training: {train_batch_size_per_learner: 8192, minibatch_size: 256}
+      # PPO: Meyer's 8 env runners (the top level)
   thesis:
     # Thesis Table 3.7 as written, for reproducing the thesis: the thesis model, one learning
     # rate 1e-5 for all three networks, B = L = 50, prefill 50 000, an update every 10 env
@@ -158,6 +104,4 @@ budgets:
           actor_lr: 1.0e-5
           critic_lr: 1.0e-5
           replay_capacity: 500000   # 12328 B/row, 6.2 GB per trial (checked at setup)
-      ppo:
-        env_runners: {num_env_runners: 8, num_envs_per_env_runner: 1}
-        training: {train_batch_size_per_learner: 8192, minibatch_size: 256}
+      # PPO: Meyer's 8 env runners (the top level)

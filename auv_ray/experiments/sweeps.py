@@ -30,7 +30,11 @@ A sweep file is plain YAML (see ``tune_configs/seeds.yaml`` for a commented exam
       quick: {seeds: 2, stop: {...}, algorithms: {ppo: {training: {...}}}}
       full: {...}
 
-A budget is deep-merged over the top level, so it only states what differs. Evaluations (the
+A budget is deep-merged over the top level, so it only states what differs. A file may extend
+another sweep (``extends: seeds`` at the top level: at each budget it starts from the parent's
+resolved plan and merges its own top level and budget over it) and name blocks (``extends:
+blocks/NAME`` in any mapping: ``tune_configs/blocks/NAME.yaml`` merged under that mapping's keys);
+where a file extends, a ``null`` value removes the inherited key. Evaluations (the
 sweep's ``evaluation_episodes`` and ``python -m auv_ray.evaluate``) always run the task as defined:
 they drop ``max_episode_steps`` and ``min_cumulative_reward`` from the trained env config, whether
 ``training_episode_limits`` or ``env_config`` set them. Every mistake (an unknown key, a value
@@ -53,6 +57,7 @@ from auv_ray.envs.config import EPISODE_LIMIT_KEYS
 from auv_ray.envs.config import SCHEMA as ENV_SCHEMA
 
 LOCAL_SWEEP_DIR = Path("tune_configs")  # relative to the working directory
+EXTENDS = "extends"  # the key that names a parent sweep (top level) or a block (any mapping)
 
 
 def _installed_sweep_dir() -> Path:
@@ -191,9 +196,9 @@ def available_sweeps(sweep_dir: Path | None = None) -> list[str]:
 
 
 def budgets_of(name: str, sweep_dir: Path | None = None) -> tuple[str, ...]:
-    """The budgets sweep ``name`` defines, in :data:`BUDGETS` order."""
-    budgets = load_sweep_file(name, sweep_dir).get("budgets") or {}
-    return tuple(b for b in BUDGETS if b in budgets)
+    """The budgets sweep ``name`` defines (with those of the sweep it extends), in
+    :data:`BUDGETS` order."""
+    return tuple(b for b in BUDGETS if b in _budget_names(name, sweep_dir, ()))
 
 
 def find_sweep_file(name: str, sweep_dir: Path | None = None) -> Path:
@@ -214,9 +219,7 @@ def find_sweep_file(name: str, sweep_dir: Path | None = None) -> Path:
     )
 
 
-def load_sweep_file(name: str, sweep_dir: Path | None = None) -> dict[str, Any]:
-    """Read the raw YAML of sweep ``name`` (a name, see :func:`find_sweep_file`, or a path)."""
-    path = find_sweep_file(name, sweep_dir)
+def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         with path.open() as f:
             raw = yaml.safe_load(f)
@@ -229,6 +232,83 @@ def load_sweep_file(name: str, sweep_dir: Path | None = None) -> dict[str, Any]:
     return raw
 
 
+def load_sweep_file(name: str, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """The YAML of sweep ``name`` (a name, see :func:`find_sweep_file`, or a path) with every
+    block it names expanded; its own top-level ``extends`` (a parent sweep) is kept."""
+    path = find_sweep_file(name, sweep_dir)
+    return _expand_blocks(_read_yaml(path), path, sweep_dir, (path.resolve(),), Path(name).stem)
+
+
+def _extends_names(value: Any, where: str) -> list[str]:
+    names = [value] if isinstance(value, str) else value
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise SweepConfigError(
+            f"'{where}.{EXTENDS}' must name a sweep or block (or a list of them), got {value!r}"
+        )
+    return names
+
+
+def _find_extended(name: str, extending: Path, sweep_dir: Path | None, where: str) -> Path:
+    """The file ``extends: name`` in file ``extending`` means: a .yaml path (relative to the
+    extending file's folder), else ``<name>.yaml`` in the sweep folders (``blocks/<x>`` for a
+    block)."""
+    if name.endswith((".yaml", ".yml")):
+        path = Path(name) if Path(name).is_absolute() else extending.parent / name
+        if path.is_file():
+            return path
+    else:
+        for folder in sweep_dirs(sweep_dir):
+            if (folder / f"{name}.yaml").is_file():
+                return folder / f"{name}.yaml"
+    blocks = sorted(
+        {f"blocks/{p.stem}" for d in sweep_dirs(sweep_dir) for p in d.glob("blocks/*.yaml")}
+    )
+    raise SweepConfigError(
+        f"'{where}.{EXTENDS}': no sweep or block '{name}' (sweeps: "
+        f"{', '.join(available_sweeps(sweep_dir))}; blocks: {', '.join(blocks) or 'none'}; "
+        "or a path to a .yaml file)"
+    )
+
+
+def _expand_blocks(
+    node: Any,
+    path: Path,
+    sweep_dir: Path | None,
+    chain: tuple[Path, ...],
+    where: str,
+    *,
+    top: bool = True,
+) -> Any:
+    """``node`` with every nested ``extends: <block>`` replaced by the block with the
+    mapping's own keys merged over it (:func:`merge_over`). A sweep's top-level ``extends``
+    (its parent sweep) is left for :func:`_budget_view`."""
+    if not isinstance(node, dict):
+        return node
+    expanded = {
+        key: _expand_blocks(value, path, sweep_dir, chain, f"{where}.{key}", top=False)
+        for key, value in node.items()
+        if not (key == EXTENDS and not top)
+    }
+    if top or EXTENDS not in node:
+        return expanded
+    base: dict[str, Any] = {}
+    for name in _extends_names(node[EXTENDS], where):
+        block_path = _find_extended(name, path, sweep_dir, where)
+        if block_path.resolve() in chain:
+            cycle = " -> ".join(p.name for p in (*chain, block_path))
+            raise SweepConfigError(f"'{where}.{EXTENDS}': blocks extend each other ({cycle})")
+        block = _expand_blocks(
+            _read_yaml(block_path),
+            block_path,
+            sweep_dir,
+            (*chain, block_path.resolve()),
+            name,
+            top=False,
+        )
+        base = merge_over(base, block)
+    return merge_over(base, expanded)
+
+
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     """``base`` with ``override`` merged in recursively (override wins; neither is changed)."""
     merged = copy.deepcopy(base)
@@ -238,6 +318,26 @@ def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]
         else:
             merged[key] = copy.deepcopy(value)
     return merged
+
+
+def merge_over(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """What ``extends`` does: ``override`` deep-merged over ``base``, where a ``null`` value
+    removes the inherited key (neither input is changed)."""
+    merged = copy.deepcopy(base)
+    for key, value in override.items():
+        if value is None:
+            merged.pop(key, None)
+        elif isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = merge_over(merged[key], value)
+        else:
+            merged[key] = _without_nulls(value)
+    return merged
+
+
+def _without_nulls(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _without_nulls(v) for k, v in value.items() if v is not None}
+    return copy.deepcopy(value)
 
 
 def _check_keys(section: Any, allowed: tuple[str, ...] | set[str], where: str) -> dict[str, Any]:
@@ -341,7 +441,8 @@ def resolve_sweep(
     """
     raw = load_sweep_file(name, sweep_dir)
     sweep_name = Path(name).stem
-    merged = _merged_budget(raw, sweep_name, budget)
+    source = find_sweep_file(name, sweep_dir)
+    merged = _merged_budget(raw, sweep_name, budget, source, sweep_dir)
     where = f"{sweep_name}[{budget}]"
     env_id = merged["env"]
     if not isinstance(env_id, str) or not env_id:
@@ -382,25 +483,81 @@ def resolve_sweep(
         description=str(merged.get("description", "")),
         storage_path=_storage(storage_path, sweep_name),
         experiments=experiments,
-        source_file=str(find_sweep_file(name, sweep_dir)),
+        source_file=str(source),
     )
 
 
-def _merged_budget(raw: dict[str, Any], sweep_name: str, budget: str) -> dict[str, Any]:
-    """The sweep's top level with budget ``budget`` deep-merged over it (keys checked)."""
-    _check_keys(raw, _TOP_KEYS, sweep_name)
-    for key in _REQUIRED_TOP_KEYS:
-        if key not in raw:
-            raise SweepConfigError(f"sweep '{sweep_name}' lacks the required key '{key}'")
-    budgets = _check_keys(raw["budgets"], BUDGETS, f"{sweep_name}.budgets")
+def _merged_budget(
+    raw: dict[str, Any], sweep_name: str, budget: str, source: Path, sweep_dir: Path | None
+) -> dict[str, Any]:
+    """The sweep's top level with budget ``budget`` deep-merged over it, over the same budget
+    of the sweep it extends (keys checked)."""
     if budget not in BUDGETS:
         raise SweepConfigError(f"unknown budget '{budget}' (allowed: {', '.join(BUDGETS)})")
-    if budget not in budgets:
-        raise SweepConfigError(
-            f"sweep '{sweep_name}' has no budget '{budget}' (it has: {', '.join(budgets)})"
-        )
-    budget_section = _check_keys(budgets[budget], _BUDGET_KEYS, f"{sweep_name}.budgets.{budget}")
-    return deep_merge({k: v for k, v in raw.items() if k != "budgets"}, budget_section)
+    return _budget_view(raw, sweep_name, budget, source.resolve(), (), sweep_dir)
+
+
+def _budget_names(name: str, sweep_dir: Path | None, chain: tuple[Path, ...]) -> set[str]:
+    """The budgets of sweep ``name``: its own and its parent's, less those it sets to null."""
+    path = find_sweep_file(name, sweep_dir).resolve()
+    raw = load_sweep_file(str(path), sweep_dir)
+    names: set[str] = set()
+    if EXTENDS in raw:
+        parent = _parent_path(raw, path, sweep_dir, chain, path.stem)
+        names = _budget_names(str(parent), sweep_dir, (*chain, path))
+    budgets = raw.get("budgets") or {}
+    if not isinstance(budgets, dict):
+        return names
+    return (names | {b for b, v in budgets.items() if v is not None}) - {
+        b for b, v in budgets.items() if v is None
+    }
+
+
+def _parent_path(
+    raw: dict[str, Any], path: Path, sweep_dir: Path | None, chain: tuple[Path, ...], where: str
+) -> Path:
+    """The file of the sweep that ``raw`` (read from ``path``) extends."""
+    names = _extends_names(raw[EXTENDS], where)
+    if len(names) != 1:
+        raise SweepConfigError(f"'{where}.{EXTENDS}' names one sweep at the top level, got {names}")
+    parent = _find_extended(names[0], path, sweep_dir, where).resolve()
+    if parent in (*chain, path):
+        cycle = " -> ".join(p.name for p in (*chain, path, parent))
+        raise SweepConfigError(f"'{where}.{EXTENDS}': sweeps extend each other ({cycle})")
+    return parent
+
+
+def _budget_view(
+    raw: dict[str, Any],
+    sweep_name: str,
+    budget: str,
+    path: Path,
+    chain: tuple[Path, ...],
+    sweep_dir: Path | None,
+) -> dict[str, Any]:
+    """One sweep file at one budget: its top level with its budget merged in; when it extends
+    another sweep, that merged over the parent's view of the same budget (nulls remove)."""
+    _check_keys(raw, _TOP_KEYS | {EXTENDS}, sweep_name)
+    budgets = _check_keys(raw.get("budgets"), BUDGETS, f"{sweep_name}.budgets")
+    own_top = {k: v for k, v in raw.items() if k not in ("budgets", EXTENDS)}
+    own_budget = _check_keys(budgets.get(budget), _BUDGET_KEYS, f"{sweep_name}.budgets.{budget}")
+    if EXTENDS not in raw:
+        for key in _REQUIRED_TOP_KEYS:
+            if key not in raw:
+                raise SweepConfigError(f"sweep '{sweep_name}' lacks the required key '{key}'")
+        if budget not in budgets and not chain:  # a budget of the extending sweep alone
+            raise SweepConfigError(
+                f"sweep '{sweep_name}' has no budget '{budget}' (it has: {', '.join(budgets)})"
+            )
+        return deep_merge(own_top, own_budget)
+    parent = _parent_path(raw, path, sweep_dir, chain, sweep_name)
+    has = _budget_names(str(path), sweep_dir, chain)
+    if budget not in has:
+        listed = ", ".join(b for b in BUDGETS if b in has)
+        raise SweepConfigError(f"sweep '{sweep_name}' has no budget '{budget}' (it has: {listed})")
+    parent_raw = load_sweep_file(str(parent), sweep_dir)
+    base = _budget_view(parent_raw, parent.stem, budget, parent, (*chain, path), sweep_dir)
+    return merge_over(base, deep_merge(own_top, own_budget))
 
 
 def _resolve_run_policy(

@@ -55,7 +55,11 @@ def test_wheel_install_runs_the_seeds_dry_run_outside_the_checkout(tmp_path):
     )
     (wheel,) = dist.glob("auv_ray-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    assert {"auv_ray/tune_configs/seeds.yaml", "auv_ray/py.typed"} <= names
+    assert {
+        "auv_ray/tune_configs/seeds.yaml",
+        "auv_ray/tune_configs/blocks/dreamerv2_cpu.yaml",
+        "auv_ray/py.typed",
+    } <= names
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path)
