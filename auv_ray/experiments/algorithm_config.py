@@ -12,14 +12,11 @@ from typing import Any, TypeVar
 
 from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
 
-from auv_ray.experiments.callbacks import EnvMetricsCallback
+from auv_ray.experiments.callbacks import RECENT_EPISODES, EnvMetricsCallback
 from auv_ray.experiments.exact_resume import ExactResumeEnvRunner
 from auv_ray.experiments.sweeps import ExperimentPlan, SweepConfigError
 
 _Config = TypeVar("_Config", bound=AlgorithmConfig)
-
-# Episodes over which the env runners' success/collision rates are averaged.
-METRICS_WINDOW_EPISODES = 100
 
 
 def builder_keywords(config: AlgorithmConfig, method_name: str) -> set[str]:
@@ -67,7 +64,7 @@ def apply_plan(
     where = f"{plan.sweep}[{plan.budget}].algorithms.{plan.algorithm}"
     training = {**plan.training, **(search_overrides or {})}
     reporting = {
-        "metrics_num_episodes_for_smoothing": METRICS_WINDOW_EPISODES,
+        "metrics_num_episodes_for_smoothing": RECENT_EPISODES,
         **checked_section(config, "reporting", plan.reporting, f"{where}.reporting"),
     }
     config = (

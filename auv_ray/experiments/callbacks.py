@@ -37,6 +37,8 @@ EPISODE_METRICS = {
     "episode_length_mean": lambda o: float(o.length),
 }
 CARRIED_METRICS = ("success_rate", "collision_rate", "progress_mean", "episode_return_mean")
+# Episodes every rate is averaged over: the top-level recent means and the env runners'
+# own metrics (metrics_num_episodes_for_smoothing of every sweep trial).
 RECENT_EPISODES = 100
 # checkpoint_score = success_rate + PROGRESS_TIE_BREAK * progress_mean: ranks by the success rate
 # (one episode in 100 moves it by 0.01, more than any progress), ties broken by path progress, so
@@ -105,7 +107,9 @@ class EnvMetricsCallback(RLlibCallback):
 
     def on_episode_end(self, *, episode, env_runner=None, metrics_logger=None, **kwargs) -> None:
         outcome = _tally_of(episode).outcome(final_info=episode.get_infos(-1))
-        window = env_runner.config.metrics_num_episodes_for_smoothing if env_runner else 100
+        window = (
+            env_runner.config.metrics_num_episodes_for_smoothing if env_runner else RECENT_EPISODES
+        )
         for name, value in episode_metric_values(outcome).items():
             metrics_logger.log_value(name, value, reduce="mean", window=window)
 

@@ -152,7 +152,7 @@ class ExperimentPlan:
 
     @property
     def num_env_runners(self) -> int:
-        return int(self.env_runners.get("num_env_runners", 0))
+        return int(self.env_runners["num_env_runners"])  # the resolver sets it (default 0)
 
     def trials(self) -> list[dict[str, Any]]:
         """The grid this experiment runs: one dict per trial with ``seed`` and the searched keys."""
