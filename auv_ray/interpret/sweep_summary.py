@@ -9,14 +9,13 @@ printed at the end of ``python -m auv_ray.tune`` and written to ``<storage>/summ
 
 from __future__ import annotations
 
-import math
 import shlex
 from collections.abc import Mapping
 from pathlib import Path
 
 from auv_ray.evaluation.checkpoints import CheckpointNotFoundError, best_checkpoint_path
-from auv_ray.evaluation.stats import Estimate
-from auv_ray.evaluation.sweep_reports import pooled_evaluation, trial_evaluation
+from auv_ray.interpret.formatting import shown, shown_estimate
+from auv_ray.interpret.trial_numbers import trial_numbers
 from auv_ray.interpret.tune_results import TrialCurves, load_sweep
 
 SUMMARY_FILE = "summary.md"
@@ -44,48 +43,24 @@ def shown_path(path: Path | str) -> str:
         return str(path)
 
 
-def _rate(estimate: Estimate) -> str:
-    if not math.isfinite(estimate.value):
-        return "–"
-    return (
-        f"{100 * estimate.value:.0f} % [{100 * estimate.ci_low:.0f}, {100 * estimate.ci_high:.0f}]"
-    )
-
-
-def _training_rate(value: float) -> str:
-    return "–" if not math.isfinite(value) else f"{100 * value:.0f} %"
-
-
-def _number(value: float) -> str:
-    return "–" if not math.isfinite(value) else f"{value:.1f}"
-
-
 def trial_row(trial: TrialCurves) -> list[str]:
     """The table row of one trial (see :data:`COLUMNS`)."""
     try:
         checkpoint = shown_path(best_checkpoint_path(trial.path)[0])
     except CheckpointNotFoundError:
         checkpoint = "–"
-    evaluation = trial_evaluation(trial.path)
-    if evaluation is not None:
-        pooled = pooled_evaluation([evaluation])
-        numbers = [
-            _rate(pooled["success_rate"]),
-            _rate(pooled["collision_rate"]),
-            _number(pooled["episode_return"].value),
-            f"evaluation, {evaluation.episodes} held-out episodes",
-        ]
-    else:
-        numbers = [
-            _training_rate(trial.final("success_rate")),
-            _training_rate(trial.final("collision_rate")),
-            _number(trial.final("episode_return")),
-            "training means",
-        ]
-    steps = trial.final("env_steps")
+    numbers = trial_numbers(trial)
     seed = "–" if trial.seed is None else str(trial.seed)
-    env_steps = "–" if not math.isfinite(steps) else f"{steps:.0f}"
-    return [trial.algorithm, seed, env_steps, *numbers, checkpoint]
+    return [
+        trial.algorithm,
+        seed,
+        shown(trial.final("env_steps"), digits=0),
+        shown_estimate(numbers.success_rate, percent=True, digits=0),
+        shown_estimate(numbers.collision_rate, percent=True, digits=0),
+        shown(numbers.episode_return.value),
+        numbers.label,
+        checkpoint,
+    ]
 
 
 def next_commands(storage_path: str) -> list[str]:

@@ -11,6 +11,7 @@ from auv_ray.experiments.environments import make_experiment_env
 from auv_ray.experiments.sweeps import SWEEP_DIR, available_sweeps, budgets_of, resolve_sweep
 
 FIGURE = re.compile(r"replay_capacity:\s*(\d+)\s*#\s*(\d+ B/row, [\d.]+ [GM]B)")
+EXTENDS = re.compile(r"^\s*extends:\s*([\w/.]+)", re.MULTILINE)
 QUOTED_FROM_ROWS = 100_000  # smaller replays (CI sweeps) need no figure
 
 
@@ -22,9 +23,18 @@ def _dreamer_sweeps() -> list[str]:
     ]
 
 
+def _source_texts(name: str) -> list[str]:
+    """The text of sweep or block ``name`` and of every file it extends, depth first."""
+    text = (SWEEP_DIR / f"{name}.yaml").read_text()
+    return [text, *(t for parent in EXTENDS.findall(text) for t in _source_texts(parent))]
+
+
 @pytest.mark.parametrize("sweep", _dreamer_sweeps())
 def test_quoted_replay_figures_match_the_env_spaces(sweep):
-    quoted = dict(FIGURE.findall((SWEEP_DIR / f"{sweep}.yaml").read_text()))
+    figures = [FIGURE.findall(text) for text in _source_texts(sweep)]
+    quoted: dict[str, set[str]] = {}
+    for capacity, figure in (pair for found in figures for pair in found):
+        quoted.setdefault(capacity, set()).add(figure)
     for budget in budgets_of(sweep):
         (exp,) = resolve_sweep(sweep, budget, algorithms=["dreamerv2"]).experiments
         capacity = exp.training.get("replay_capacity")
@@ -34,4 +44,4 @@ def test_quoted_replay_figures_match_the_env_spaces(sweep):
         env = make_experiment_env(exp.env, exp.env_config)
         expected = format_figure(capacity, env.observation_space, env.action_space)
         env.close()
-        assert quoted[str(capacity)] == expected, f"{sweep} {budget}: replay_capacity {capacity}"
+        assert expected in quoted[str(capacity)], f"{sweep} {budget}: replay_capacity {capacity}"

@@ -11,6 +11,7 @@ from PIL import Image
 from scipy import stats
 
 from auv_ray import compare
+from auv_ray.interpret import comparison_plots
 from auv_ray.interpret.tune_results import load_sweep
 
 COLUMNS = (
@@ -112,8 +113,8 @@ def test_table_and_plot_match_the_inputs(sweep, tmp_path_factory):
 def test_curves_are_aligned_on_env_steps_up_to_the_shortest_trial(sweep):
     root, _ = sweep
     ppo = [t for t in load_sweep(root) if t.algorithm == "PPO"]
-    grid, values = compare.curve_on_grid(ppo, "success_rate")
-    assert grid[-1] == pytest.approx(6 * 400) and values.shape == (3, compare.GRID_POINTS)
+    grid, values = comparison_plots.curve_on_grid(ppo, "success_rate")
+    assert grid[-1] == pytest.approx(6 * 400) and values.shape == (3, comparison_plots.GRID_POINTS)
     assert np.isnan(values[:, grid < 800]).all()  # before the first finished episode
     np.testing.assert_allclose(values[:, -1], [t.curves["success_rate"][-1] for t in ppo])
 
@@ -155,7 +156,7 @@ def test_evaluations_replace_training_means_where_the_sweep_made_them(sweep, tmp
     assert ppo["evaluation"]["episode_return"]["n"] == 60
 
     markdown = (out / "comparison.md").read_text()
-    assert "| PPO | 3 | evaluation on held-out seeds (60 episodes) |" in markdown
+    assert "| PPO | 3 | evaluation, 60 held-out episodes |" in markdown
     assert f"{100 * k / n:.1f} % [{100 * wilson.low:.1f}, {100 * wilson.high:.1f}]" in markdown
     assert "| DreamerV2 | 3 | training means |" in markdown
     per_trial = [r for r in summary["trials"] if r["algorithm"] == "PPO"]
