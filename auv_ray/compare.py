@@ -27,9 +27,9 @@ import json
 import sys
 from pathlib import Path
 
+from auv_ray.evaluation.formatting import shown
 from auv_ray.interpret.comparison import group_by_algorithm, label, markdown_report, summarise
 from auv_ray.interpret.comparison_plots import plot_learning_curves
-from auv_ray.interpret.formatting import shown
 from auv_ray.interpret.tune_results import load_sweep
 
 

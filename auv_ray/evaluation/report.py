@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_ray.envs.episode_metrics import NEAR_CORNER_M
+from auv_ray.evaluation.formatting import shown
 from auv_ray.evaluation.rollout import EpisodeRecord
 from auv_ray.evaluation.stats import Estimate, mean_estimate, rate_estimate
 
@@ -100,9 +101,7 @@ def write_episodes_csv(path: Path, records: Sequence[EpisodeRecord]) -> None:
 
 
 def _fmt(value: float, rate: bool) -> str:
-    if not math.isfinite(value):
-        return "n/a"
-    return f"{100 * value:.1f} %" if rate else f"{value:.3g}"
+    return shown(value, percent=True) if rate else shown(value, significant=3)
 
 
 def _limits_lines(header: dict[str, Any]) -> list[str]:

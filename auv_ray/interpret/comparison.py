@@ -16,9 +16,9 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from auv_ray.evaluation.formatting import shown
 from auv_ray.evaluation.stats import Estimate, mean_estimate
 from auv_ray.evaluation.sweep_reports import TrialEvaluation, pooled_evaluation
-from auv_ray.interpret.formatting import shown
 from auv_ray.interpret.trial_numbers import EVALUATION, TRAINING, trial_numbers
 from auv_ray.interpret.tune_results import TrialCurves
 

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from auv_ray.evaluation.formatting import shown
 from auv_ray.interpret import image_metrics
 
 STRIP_COLUMNS = 9  # time steps shown in a strip
@@ -487,7 +488,7 @@ def _marks(n_steps: int, context: int) -> list[int]:
 
 
 def _cell(value: float) -> str:
-    return "–" if not math.isfinite(value) else f"{value:.4g}"
+    return shown(value, significant=4)
 
 
 _ERROR_ROWS = (

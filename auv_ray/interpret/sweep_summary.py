@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from auv_ray.evaluation.checkpoints import CheckpointNotFoundError, best_checkpoint_path
-from auv_ray.interpret.formatting import shown, shown_estimate
+from auv_ray.evaluation.formatting import shown, shown_estimate
 from auv_ray.interpret.trial_numbers import trial_numbers
 from auv_ray.interpret.tune_results import TrialCurves, load_sweep
 

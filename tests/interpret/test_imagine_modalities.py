@@ -1,4 +1,4 @@
-"""imagine's episode loop on every observation the env offers, with an untrained nano model."""
+"""The imagine episode loop on every observation the env offers, with an untrained nano model."""
 
 import csv
 
@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from auv_ray import imagine
 from auv_ray.algorithms.dreamerv2.dreamer_model import DreamerV2Model
 from auv_ray.experiments.environments import create_env
-from auv_ray.interpret import imagination
+from auv_ray.interpret import imagination, imagined_episodes
 
 CONTEXT, HORIZON = 3, 5
 OBSERVATIONS = {
@@ -30,7 +29,7 @@ def _env_and_model(observation):
 @pytest.mark.parametrize("observation", sorted(OBSERVATIONS))
 def test_every_modality_gets_its_errors_and_pictures(observation, tmp_path):
     env, model = _env_and_model(observation)
-    errors, counts = imagine._imagine_episodes(
+    errors, counts = imagined_episodes.imagine_episodes(
         env, model, range(7, 9), CONTEXT, HORIZON, tmp_path, pictures=1
     )
     assert len(errors) == 2
@@ -57,17 +56,17 @@ def test_every_modality_gets_its_errors_and_pictures(observation, tmp_path):
 def test_the_vector_observation_splits_into_dense_and_sector_closeness():
     env, _ = _env_and_model("vector")
     obs, _ = env.reset(seed=0)
-    split = imagine.split_modalities(np.stack([obs, obs]), 7)
+    split = imagined_episodes.split_modalities(np.stack([obs, obs]), 7)
     assert split.image is None and split.dense.shape == (2, 7) and split.ranges.shape == (2, 9)
     np.testing.assert_array_equal(split.ranges[0], obs[7:16])
-    angles = imagine.range_angles(env, 9)
+    angles = imagined_episodes.range_angles(env, 9)
     assert angles.shape == (9,) and np.all(np.diff(angles) > 0)  # port astern to starboard astern
     assert abs(angles[4]) < 0.05  # the middle sector looks dead ahead
 
 
 def test_class_summary_and_markdown_report_the_image_rates(tmp_path):
     env, model = _env_and_model("image")
-    errors, counts = imagine._imagine_episodes(
+    errors, counts = imagined_episodes.imagine_episodes(
         env, model, range(7, 10), CONTEXT, HORIZON, tmp_path, pictures=0
     )
     summary = imagination.horizon_summary(errors, CONTEXT)

@@ -6,9 +6,7 @@ import pytest
 
 import auv_ray.envs  # noqa: F401
 from auv_ray import play as play_cli
-from auv_ray.interpret.recording import load_recording
-from auv_ray.interpret.reward_replay import recompute_rewards
-from auv_ray.play import (
+from auv_ray.interpret.keyboard_play import (
     PANEL_WIDTH_PX,
     PlayWindow,
     ScriptedKeys,
@@ -16,6 +14,8 @@ from auv_ray.play import (
     play,
     recording_path,
 )
+from auv_ray.interpret.recording import load_recording
+from auv_ray.interpret.reward_replay import recompute_rewards
 
 
 @pytest.mark.parametrize(

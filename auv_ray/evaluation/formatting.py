@@ -6,6 +6,7 @@ rate, a return or an interval reads the same everywhere::
     shown(0.7, 0.4, 0.89, percent=True, digits=0)   # '70 % [40, 89]'
     shown(-80.0)                                    # '-80.0'
     shown(float("nan"))                             # '–'
+    shown(0.001234, significant=3)                  # '0.00123'
 """
 
 from __future__ import annotations
@@ -18,24 +19,26 @@ MISSING = "–"
 
 
 def shown(
-    value: float,
+    value: float | None,
     low: float = math.nan,
     high: float = math.nan,
     *,
     percent: bool = False,
     digits: int = 1,
+    significant: int | None = None,
     n: int | None = None,
     of: int | None = None,
 ) -> str:
-    """``value`` (× 100 with " %" when ``percent``) to ``digits`` decimals, ``[low, high]`` when
-    the bounds are finite, ``(n=k)`` when only ``n`` of ``of`` values were there; ``–`` when the
-    value is not finite."""
-    if not math.isfinite(value):
+    """``value`` (× 100 with " %" when ``percent``) to ``digits`` decimals (or ``significant``
+    digits), ``[low, high]`` when the bounds are finite, ``(n=k)`` when only ``n`` of ``of``
+    values were there; ``–`` when the value is not finite or None."""
+    if value is None or not math.isfinite(value):
         return MISSING
     scale, unit = (100.0, " %") if percent else (1.0, "")
-    text = f"{scale * value:.{digits}f}{unit}"
+    spec = f".{significant}g" if significant is not None else f".{digits}f"
+    text = f"{scale * value:{spec}}{unit}"
     if math.isfinite(low) and math.isfinite(high):
-        text += f" [{scale * low:.{digits}f}, {scale * high:.{digits}f}]"
+        text += f" [{scale * low:{spec}}, {scale * high:{spec}}]"
     if n is not None and of is not None and n < of:
         text += f" (n={n})"
     return text
