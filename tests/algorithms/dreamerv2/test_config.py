@@ -13,17 +13,12 @@ from auv_ray.algorithms.dreamerv2.loss_config import DreamerV2LossConfig
 from auv_ray.algorithms.dreamerv2.settings import LOSS_SETTINGS, SETTINGS
 from auv_ray.algorithms.dreamerv2.spaces import check_spaces, resolve_actor_grad
 
+from ._nano_config import build_nano_config
+
 
 def small_config(**training):
-    base = {
-        "model_size": "nano",
-        "batch_size_B": 4,
-        "batch_length_L": 8,
-        "horizon_H": 5,
-        "prefill_steps": 64,
-    }
-    base.update(training)
-    return DreamerV2Config().environment("Pendulum-v1").training(**base)
+    """The tests' nano config with no update schedule of its own (the official every 5)."""
+    return build_nano_config(**{"training_ratio": None, **training})
 
 
 def test_builder_sets_values_and_defaults_follow_the_official_config():
