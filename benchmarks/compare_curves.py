@@ -24,7 +24,8 @@ import csv
 import glob
 from pathlib import Path
 
-from dreamer_ablation import read_curve
+from ablation_arms import INT_COLUMNS
+from learning_common import read_curve
 
 from auv_ray.evaluation.stats import wilson_interval
 
@@ -184,7 +185,10 @@ def main() -> None:
     parser.add_argument("--until", type=int, help="plot env steps up to this many only")
     parser.add_argument("--title", help="figure title")
     args = parser.parse_args()
-    groups = {label: [(path, read_curve(path)) for path in paths] for label, paths in args.group}
+    groups = {
+        label: [(path, read_curve(path, INT_COLUMNS)) for path in paths]
+        for label, paths in args.group
+    }
     if len(groups) != len(args.group):
         parser.error("--group labels must be distinct")
     args.out.mkdir(parents=True, exist_ok=True)

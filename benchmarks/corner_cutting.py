@@ -25,7 +25,7 @@ from pathlib import Path
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import numpy as np  # noqa: E402
-from dreamer_ablation import EVAL_SEED  # noqa: E402  (the held-out seeds of every benchmark)
+from learning_common import EVAL_SEED  # noqa: E402  (the held-out seeds of every benchmark)
 
 ENVS = ("auv_ray/PathFollowing-v0", "auv_ray/MovingObstacles-v0")
 MODES = ("path", "tangent")

@@ -18,60 +18,54 @@ import argparse
 import csv
 import logging
 import math
-import os
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-os.environ.setdefault("RAY_AUTH_MODE", "token")  # Ray generates the local token itself
-os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+import learning_common  # noqa: F401  (first: the process environment, before numpy)
 
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-import ray  # noqa: E402
-from ray.rllib.core import DEFAULT_MODULE_ID  # noqa: E402
-from ray.tune import register_env  # noqa: E402
+# isort: split
+import gymnasium as gym
+import numpy as np
+import ray
+from learning_common import arm_config, arm_plan
+from ray.rllib.core import DEFAULT_MODULE_ID
 
-from auv_ray.algorithms.dreamerv2 import DreamerV2Config  # noqa: E402
-from auv_ray.experiments.threads import limit_torch_threads  # noqa: E402
+from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+from auv_ray.experiments.environments import create_env, register_experiment_env
+from auv_ray.experiments.threads import limit_torch_threads
 
 PATH_FOLLOWING = "auv_ray/PathFollowing-v0"
-DENSE_ONLY = {"observation": {"image": False}}
+#: Both tasks start from this sweep's DreamerV2 (tune_configs/blocks/dreamerv2_cpu.yaml, entropy
+#: 3e-3) and state what differs; the model size, batch shape and update schedule come from the
+#: command line. ``None`` removes a setting (the DreamerV2 default).
+BASE_SWEEP, BASE_BUDGET = "path_following", "quick"
+AS_RECORDED = {"return_normalization": None, "replay_capacity": None}  # when the curves were made
+EVALUATION_SEED = 10_000  # this check's evaluation episode i uses seed 10 000 + i
 
-#: Per task: env id, env config, DreamerV2 training settings, target (metric, threshold).
+#: Per task: env id, env config, the changes to the base, target (metric, threshold).
 TASKS = {
     "pendulum": {
         "env": "Pendulum-v1",
-        "env_config": {},
+        "env_config": {"observation": None},  # Pendulum takes no config
         # DMC-proprio style (official configs.yaml): identity rewards (Pendulum's −16..0 would
         # saturate under tanh), entropy 1e-4, lrs 3e-4 / 8e-5 / 8e-5, prefill 1000, an update
-        # every 5 steps.
+        # every 5 steps; Pendulum's own 200-step episodes.
         "training": {
+            **AS_RECORDED,
             "reward_transform": "identity",
             "actor_entropy": 1e-4,
-            "world_model_lr": 3e-4,
-            "actor_lr": 8e-5,
-            "critic_lr": 8e-5,
             "prefill_steps": 1000,
         },
+        "training_episode_limits": {"max_episode_steps": None},
         "target": ("eval_return_mean", -400.0),
     },
     "path_following": {
         "env": PATH_FOLLOWING,
-        "env_config": DENSE_ONLY,
-        # The settings of tune_configs/path_following.yaml (benchmarks/dreamer_ablation.py):
-        # 300-step training episodes (evaluation keeps 2000), entropy 3e-3, γ 0.99, prefill 3000.
-        "train_env_config": {"max_episode_steps": 300},
-        "training": {
-            "reward_transform": "tanh",
-            "actor_entropy": 3e-3,
-            "world_model_lr": 3e-4,
-            "actor_lr": 8e-5,
-            "critic_lr": 8e-5,
-            "gamma": 0.99,
-            "prefill_steps": 3000,
-        },
+        "env_config": {"observation": {"image": False, "lidar": False, "vector": False}},
+        # the base as it is: 300-step training episodes (evaluation keeps 2000), entropy 3e-3,
+        # γ 0.99, prefill 3000, on the 7 dense features
+        "training": dict(AS_RECORDED),
+        "training_episode_limits": {},
         "target": ("eval_success_rate", 0.9),
     },
 }
@@ -88,31 +82,27 @@ COLUMNS = (
 )
 
 
-def _make_path_following(env_config):
-    import auv_ray.envs  # noqa: F401  (registers the auv_ray/* ids)
-
-    return gym.make(PATH_FOLLOWING, config=dict(env_config))
-
-
 def build_config(task: dict, args) -> DreamerV2Config:
+    """The task's DreamerV2, built as a sweep trial's, with the command line's shape."""
     training = {
+        **task["training"],
         "model_size": args.size,
         "batch_size_B": args.batch_size,
         "batch_length_L": args.batch_length,
-        "horizon_H": 15,
         "train_every": args.train_every,
-        **task["training"],
     }
-    return (
-        DreamerV2Config()
-        .environment(
-            task["env"], env_config={**task["env_config"], **task.get("train_env_config", {})}
-        )
-        .env_runners(num_env_runners=0, num_envs_per_env_runner=1, rollout_fragment_length=10)
-        .training(**training)
-        .reporting(min_sample_timesteps_per_iteration=args.eval_every)
-        .debugging(seed=args.seed)
-    )
+    overrides = {
+        "env": task["env"],
+        "env_config": task["env_config"],
+        "training": training,
+        "training_episode_limits": task["training_episode_limits"],
+        "reporting": {
+            "min_sample_timesteps_per_iteration": args.eval_every,
+            "metrics_num_episodes_for_smoothing": 10,  # DreamerV2's own window, as recorded
+        },
+    }
+    plan = arm_plan(BASE_SWEEP, BASE_BUDGET, "dreamerv2", overrides)
+    return arm_config(plan, args.seed)
 
 
 def evaluate(module, env: gym.Env, episodes: int, seed: int) -> tuple[float, float]:
@@ -177,10 +167,10 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     csv_path, png_path = args.out / f"{args.task}.csv", args.out / f"{args.task}.png"
     ray.init(num_cpus=2, include_dashboard=False)
-    register_env(PATH_FOLLOWING, _make_path_following)
+    register_experiment_env(task["env"])
     algo = build_config(task, args).build_algo()
     eval_env = (
-        _make_path_following(task["env_config"])
+        create_env(task["env"], task["env_config"])
         if task["env"] == PATH_FOLLOWING
         else gym.make(task["env"])
     )
@@ -192,7 +182,7 @@ def main() -> None:
             result = algo.train()
             env_steps = int(result["num_env_steps_total"])
             eval_return, success = evaluate(
-                algo.get_module(DEFAULT_MODULE_ID), eval_env, args.eval_episodes, seed=10_000
+                algo.get_module(DEFAULT_MODULE_ID), eval_env, args.eval_episodes, EVALUATION_SEED
             )
             learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
             row = {

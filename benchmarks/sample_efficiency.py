@@ -26,18 +26,14 @@ import argparse
 import csv
 import json
 import logging
-import os
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-os.environ.setdefault("RAY_AUTH_MODE", "disabled")
-os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+import learning_common  # noqa: F401  (first: the process environment)
+import numpy as np
+from ablation_arms import INT_COLUMNS
+from learning_common import evaluation_seeds, read_curve
 
-import numpy as np  # noqa: E402
-
-EVAL_SEED = 500_000  # as in dreamer_ablation.py: evaluation episode i uses seed EVAL_SEED + i
 COLUMNS = (
     "algorithm",
     "seed",
@@ -138,7 +134,7 @@ def train_ppo(seed: int, args) -> None:
                 continue
             milestone = milestones.pop(0)
             module = algo.get_module(DEFAULT_MODULE_ID)
-            seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
+            seeds = evaluation_seeds(args.episodes)
             returns, successes = greedy_episodes(module, eval_env, seeds)
             row = _evaluation_row(
                 algorithm="ppo",
@@ -159,10 +155,8 @@ def train_ppo(seed: int, args) -> None:
 
 def dreamer_curves(dreamer_dir: Path) -> dict[int, list[dict]]:
     """Seed → rows of its ``seed<k>/curve.csv`` in a ``dreamer_ablation.py`` arm folder."""
-    from dreamer_ablation import read_curve
-
     return {
-        int(curve.parent.name.removeprefix("seed")): read_curve(curve)
+        int(curve.parent.name.removeprefix("seed")): read_curve(curve, INT_COLUMNS)
         for curve in sorted(dreamer_dir.glob("seed*/curve.csv"))
     }
 
@@ -172,14 +166,12 @@ def committed_curves(pattern: str) -> dict[int, list[dict]]:
     import glob
     import re
 
-    from dreamer_ablation import read_curve
-
     curves = {}
     for name in sorted(glob.glob(pattern)):
         match = re.search(r"seed(\d+)\.csv$", name)
         if match is None:
             raise SystemExit(f"{name}: a committed curve's name must end in seed<k>.csv")
-        curves[int(match.group(1))] = read_curve(Path(name))
+        curves[int(match.group(1))] = read_curve(Path(name), INT_COLUMNS)
     if not curves:
         raise SystemExit(f"no curve files match {pattern!r}")
     return curves

@@ -1,0 +1,100 @@
+"""What the learning benchmarks share: the process environment, the held-out evaluation seeds,
+the curve files, and an arm built the way ``python -m auv_ray.tune`` builds a trial.
+
+Import it before numpy, torch or ray (``benchmarks/`` is the script's folder, so a plain
+``import learning_common`` finds it): it sets the process environment on import.
+
+- :func:`arm_plan`: an experiment of a sweep file at one budget (``resolve_sweep``) with named
+  overrides merged over it the way a sweep file that ``extends`` merges (``null`` removes a key),
+  so that a benchmark's settings are the sweep's, and what differs is written beside the arm.
+- :func:`arm_config`: that plan built by the sweeps' own config builder
+  (``auv_ray.experiments.dreamer.build_config`` / ``ppo.build_config``).
+- :data:`EVAL_SEED`: evaluation episode ``i`` of every benchmark uses seed ``EVAL_SEED + i``,
+  seeds that training never uses (training seeds are small integers, the sweep's own final
+  evaluation starts at 1 000 000).
+- :func:`read_curve` / :func:`write_curve`: a benchmark's per-evaluation rows as CSV, replaced
+  atomically so that a curve on disk always matches the checkpoint saved with it.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+ENVIRONMENT = {
+    "OMP_NUM_THREADS": "1",  # one core per arm; oversubscribed threads slow updates 20x
+    "RAY_USAGE_STATS_ENABLED": "0",
+    "RAY_AUTH_MODE": "disabled",  # a local Ray per process, nothing listens beyond it
+    "SDL_VIDEODRIVER": "dummy",  # pygame without a display (image observations)
+}
+for _name, _value in ENVIRONMENT.items():
+    os.environ.setdefault(_name, _value)
+
+EVAL_SEED = 500_000  # evaluation episode i uses seed EVAL_SEED + i
+
+
+def evaluation_seeds(episodes: int) -> range:
+    """The held-out seeds of ``episodes`` evaluation episodes."""
+    return range(EVAL_SEED, EVAL_SEED + episodes)
+
+
+def arm_plan(
+    sweep: str,
+    budget: str,
+    algorithm: str,
+    overrides: Mapping[str, Any] | None = None,
+):
+    """Experiment ``algorithm`` of ``sweep`` at ``budget`` with ``overrides`` merged over its
+    sections (``{"training": {...}, "env_config": {...}, "training_episode_limits": {...},
+    "reporting": {...}, "env": "..."}``; a ``None`` value removes the key)."""
+    from auv_ray.experiments.sweeps import merge_over, resolve_sweep
+
+    (plan,) = resolve_sweep(sweep, budget, algorithms=[algorithm]).experiments
+    changes = {}
+    for key, value in (overrides or {}).items():
+        current = getattr(plan, key)
+        changes[key] = merge_over(current, value) if isinstance(value, Mapping) else value
+    return dataclasses.replace(plan, **changes)
+
+
+def arm_config(plan, seed: int):
+    """The RLlib config of ``plan`` for training seed ``seed``, as a sweep trial gets it."""
+    if plan.algorithm == "dreamerv2":
+        from auv_ray.experiments import dreamer
+
+        return dreamer.build_config(plan, seed=seed)
+    from auv_ray.experiments import ppo
+
+    return ppo.build_config(plan, seed=seed)
+
+
+def read_curve(path: Path, int_columns: Iterable[str] = ()) -> list[dict[str, Any]]:
+    """The rows of a curve CSV (``int_columns`` as int, the rest float); [] if absent."""
+    if not path.is_file():
+        return []
+    ints = set(int_columns)
+    with path.open(newline="") as f:
+        return [
+            {k: (int(v) if k in ints else float(v)) for k, v in row.items() if v != ""}
+            for row in csv.DictReader(f)
+        ]
+
+
+def write_curve_beside(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]):
+    """Write ``rows`` to ``<path>.tmp`` and return it; ``os.replace`` it over ``path`` once what
+    it must match (a checkpoint) is saved."""
+    fresh = path.with_name(path.name + ".tmp")
+    with fresh.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(columns))
+        writer.writeheader()
+        writer.writerows(rows)
+    return fresh
+
+
+def write_curve(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+    """Replace the curve at ``path`` with ``rows`` in one step."""
+    os.replace(write_curve_beside(path, rows, columns), path)
