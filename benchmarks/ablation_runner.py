@@ -29,6 +29,7 @@ from learning_common import (
     arm_plan,
     evaluation_seeds,
     read_curve,
+    train_evaluate_record,
     write_curve_beside,
 )
 
@@ -136,36 +137,40 @@ def run_arm(arm: Arm, seed: int, args) -> None:
     # The task as defined, whatever the arm trains on.
     eval_env = _eval_env(task)
     start = time.time() - (rows[-1]["wall_s"] if rows else 0.0)
+    last: dict = {}  # the evaluation behind the latest row
+
+    def make_row(result: dict) -> dict:
+        env_steps = int(result["num_env_steps_total"])
+        wide = env_steps >= args.env_steps or env_steps in args.wide_eval_at
+        episodes = args.final_episodes if wide else args.eval_episodes
+        last["evaluation"] = evaluation = evaluate(
+            algo.get_module(DEFAULT_MODULE_ID), eval_env, episodes
+        )
+        learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
+        return {
+            "env_steps": env_steps,
+            "wall_s": round(time.time() - start, 1),
+            "updates": int(result["num_updates_lifetime"]),
+            "eval_episodes": episodes,
+            "eval_success_rate": float(np.mean(evaluation["successes"])),
+            "eval_return_mean": float(np.mean(evaluation["returns"])),
+            **replay_diagnostics(algo),
+            "train_episode_return_mean": float(
+                result["env_runners"].get("episode_return_mean", math.nan)
+            ),
+            "wm_loss": float(learner.get("wm/loss", math.nan)),
+        }
+
+    def record(rows: list[dict]) -> None:
+        print(json.dumps({"arm": arm.name, "seed": seed, **rows[-1]}), flush=True)
+        fresh_curve = write_curve_beside(out / "curve.csv", rows, CURVE_COLUMNS)
+        _save(algo, checkpoint)
+        os.replace(fresh_curve, out / "curve.csv")  # the curve matches the save
+
     try:
-        while True:
-            result = algo.train()
-            env_steps = int(result["num_env_steps_total"])
-            module = algo.get_module(DEFAULT_MODULE_ID)
-            final = env_steps >= args.env_steps
-            wide = final or env_steps in args.wide_eval_at
-            episodes = args.final_episodes if wide else args.eval_episodes
-            evaluation = evaluate(module, eval_env, episodes)
-            learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
-            row = {
-                "env_steps": env_steps,
-                "wall_s": round(time.time() - start, 1),
-                "updates": int(result["num_updates_lifetime"]),
-                "eval_episodes": episodes,
-                "eval_success_rate": float(np.mean(evaluation["successes"])),
-                "eval_return_mean": float(np.mean(evaluation["returns"])),
-                **replay_diagnostics(algo),
-                "train_episode_return_mean": float(
-                    result["env_runners"].get("episode_return_mean", math.nan)
-                ),
-                "wm_loss": float(learner.get("wm/loss", math.nan)),
-            }
-            rows.append(row)
-            print(json.dumps({"arm": arm.name, "seed": seed, **row}), flush=True)
-            fresh_curve = write_curve_beside(out / "curve.csv", rows, CURVE_COLUMNS)
-            _save(algo, checkpoint)
-            os.replace(fresh_curve, out / "curve.csv")  # the curve matches the save
-            if final:
-                break
+        train_evaluate_record(
+            algo, rows, make_row, record, lambda row: row["env_steps"] >= args.env_steps
+        )
         summary = {
             "arm": arm.name,
             "what": arm.what,
@@ -173,11 +178,14 @@ def run_arm(arm: Arm, seed: int, args) -> None:
             "observation": task.env_config["observation"],
             "seed": seed,
             "base": f"{BASE_SWEEP}[{BASE_BUDGET}]",
-            "training": {**CURRENT, **arm.training},
+            "changes": {**CURRENT, **arm.training},  # to the base, None: the default
+            "training": arm_plan(
+                BASE_SWEEP, BASE_BUDGET, "dreamerv2", arm.overrides(task, args.eval_every)
+            ).training,
             "training_episodes": {**CURRENT_EPISODES, **arm.episodes},
             "evaluation_seeds": [EVAL_SEED, EVAL_SEED + args.final_episodes - 1],
             **rows[-1],
-            "episodes": evaluation,
+            "episodes": last["evaluation"],
         }
         (out / "final.json").write_text(json.dumps(summary, indent=1))
     finally:

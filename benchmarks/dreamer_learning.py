@@ -15,7 +15,6 @@ PathFollowing: success rate >= 90 %), or where the curve stands.
 from __future__ import annotations
 
 import argparse
-import csv
 import logging
 import math
 import time
@@ -27,7 +26,7 @@ import learning_common  # noqa: F401  (first: the process environment, before nu
 import gymnasium as gym
 import numpy as np
 import ray
-from learning_common import arm_config, arm_plan
+from learning_common import arm_config, arm_plan, train_evaluate_record, write_curve
 from ray.rllib.core import DEFAULT_MODULE_ID
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
@@ -177,47 +176,46 @@ def main() -> None:
     metric, threshold = task["target"]
     rows, first_pass, start = [], None, time.time()
     title = f"DreamerV2 {args.size} on {task['env']} (B={args.batch_size}, L={args.batch_length})"
-    try:
-        while True:
-            result = algo.train()
-            env_steps = int(result["num_env_steps_total"])
-            eval_return, success = evaluate(
-                algo.get_module(DEFAULT_MODULE_ID), eval_env, args.eval_episodes, EVALUATION_SEED
-            )
-            learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
-            row = {
-                "env_steps": env_steps,
-                "wall_s": round(time.time() - start, 1),
-                "updates": int(result["num_updates_lifetime"]),
-                "eval_return_mean": eval_return,
-                "eval_success_rate": success,
-                "train_return_mean": float(
-                    result["env_runners"].get("episode_return_mean", math.nan)
-                ),
-                "wm_loss": float(learner.get("wm/loss", math.nan)),
-                "actor_entropy": float(learner.get("actor/entropy", math.nan)),
-            }
-            rows.append(row)
+
+    def make_row(result: dict) -> dict:
+        eval_return, success = evaluate(
+            algo.get_module(DEFAULT_MODULE_ID), eval_env, args.eval_episodes, EVALUATION_SEED
+        )
+        learner = result.get("learners", {}).get(DEFAULT_MODULE_ID, {})
+        return {
+            "env_steps": int(result["num_env_steps_total"]),
+            "wall_s": round(time.time() - start, 1),
+            "updates": int(result["num_updates_lifetime"]),
+            "eval_return_mean": eval_return,
+            "eval_success_rate": success,
+            "train_return_mean": float(result["env_runners"].get("episode_return_mean", math.nan)),
+            "wm_loss": float(learner.get("wm/loss", math.nan)),
+            "actor_entropy": float(learner.get("actor/entropy", math.nan)),
+        }
+
+    def record(rows: list[dict]) -> None:
+        nonlocal first_pass
+        row = rows[-1]
+        print(
+            " ".join(
+                f"{k}={row[k]:.4g}" if isinstance(row[k], float) else f"{k}={row[k]}"
+                for k in COLUMNS
+            ),
+            flush=True,
+        )
+        write_curve(csv_path, rows, COLUMNS)
+        plot(rows, png_path, title, (metric, threshold))
+        if first_pass is None and row[metric] >= threshold:
+            first_pass = row["env_steps"]
             print(
-                " ".join(
-                    f"{k}={row[k]:.4g}" if isinstance(row[k], float) else f"{k}={row[k]}"
-                    for k in COLUMNS
-                ),
-                flush=True,
+                f"TARGET {metric} >= {threshold} first passed at {first_pass} env steps", flush=True
             )
-            with csv_path.open("w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=COLUMNS)
-                writer.writeheader()
-                writer.writerows(rows)
-            plot(rows, png_path, title, (metric, threshold))
-            if first_pass is None and row[metric] >= threshold:
-                first_pass = env_steps
-                print(
-                    f"TARGET {metric} >= {threshold} first passed at {env_steps} env steps",
-                    flush=True,
-                )
-            if env_steps >= args.max_env_steps or time.time() - start > 60 * args.max_minutes:
-                break
+
+    def is_last(row: dict) -> bool:
+        return row["env_steps"] >= args.max_env_steps or time.time() - start > 60 * args.max_minutes
+
+    try:
+        train_evaluate_record(algo, rows, make_row, record, is_last)
     finally:
         algo.stop()
         ray.shutdown()

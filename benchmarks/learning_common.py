@@ -12,6 +12,8 @@ Import it before numpy, torch or ray (``benchmarks/`` is the script's folder, so
 - :data:`EVAL_SEED`: evaluation episode ``i`` of every benchmark uses seed ``EVAL_SEED + i``,
   seeds that training never uses (training seeds are small integers, the sweep's own final
   evaluation starts at 1 000 000).
+- :func:`train_evaluate_record`: the loop of every learning curve: train one iteration, make its
+  row (evaluation included), record the rows, until the row says it is the last.
 - :func:`read_curve` / :func:`write_curve`: a benchmark's per-evaluation rows as CSV, replaced
   atomically so that a curve on disk always matches the checkpoint saved with it.
 """
@@ -21,7 +23,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +72,23 @@ def arm_config(plan, seed: int):
     from auv_ray.experiments import ppo
 
     return ppo.build_config(plan, seed=seed)
+
+
+def train_evaluate_record(
+    algo,
+    rows: list[dict[str, Any]],
+    make_row: Callable[[dict[str, Any]], dict[str, Any]],
+    record: Callable[[list[dict[str, Any]]], None],
+    is_last: Callable[[dict[str, Any]], bool],
+) -> list[dict[str, Any]]:
+    """Until ``is_last(row)``: ``algo.train()``, ``make_row(result)`` (evaluating as it likes),
+    append it to ``rows`` (those of a resumed run included) and ``record(rows)``; returns them."""
+    while True:
+        row = make_row(algo.train())
+        rows.append(row)
+        record(rows)
+        if is_last(row):
+            return rows
 
 
 def read_curve(path: Path, int_columns: Iterable[str] = ()) -> list[dict[str, Any]]:
