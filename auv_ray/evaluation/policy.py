@@ -3,7 +3,9 @@ DreamerV2 (h, z and the previous action carried between steps, reset at each epi
 
 The inputs mirror RLlib's env-to-module pipeline for one env: a batch of one observation
 (``[1, ...]``), for stateful modules also ``state_in`` and ``is_first``; outputs are either
-``actions`` (DreamerV2) or ``action_dist_inputs`` (PPO; the distribution's deterministic mode).
+``actions`` (DreamerV2, DreamerV3) or ``action_dist_inputs`` (PPO; the distribution's
+deterministic mode). RLlib's DreamerV3 folds a time axis out of its observations even at
+inference, so it gets them as ``[1, 1, ...]`` and returns ``[1, 1, ...]`` actions.
 Box actions are unsquashed from [-1, 1] to the env's bounds and clipped, like RLlib's
 ``normalize_actions``.
 """
@@ -31,6 +33,7 @@ class ModulePolicy:
         self.module = module
         self.action_space = action_space
         self._stateful = module.is_stateful()
+        self._time_axis = any(c.__name__ == "DreamerV3RLModule" for c in type(module).__mro__)
         self._state: dict[str, torch.Tensor] | None = None
         self._is_first = True
 
@@ -50,7 +53,10 @@ class ModulePolicy:
             reseed(seed)
 
     def act(self, obs: Any) -> np.ndarray:
-        batch: dict[str, Any] = {Columns.OBS: batch_of_one(obs)}
+        observation = batch_of_one(obs)
+        if self._time_axis:
+            observation = _with_time_axis(observation)
+        batch: dict[str, Any] = {Columns.OBS: observation}
         if self._stateful:
             batch[Columns.STATE_IN] = self._state
             batch["is_first"] = torch.tensor([1.0 if self._is_first else 0.0])
@@ -67,6 +73,8 @@ class ModulePolicy:
                 dist_cls.from_logits(out[Columns.ACTION_DIST_INPUTS]).to_deterministic().sample()
             )
         action = action.detach().cpu().numpy()[0]
+        if self._time_axis:
+            action = action[0]
         if isinstance(self.action_space, gym.spaces.Box):
             action = np.asarray(unsquash_action(action, self.action_space), dtype=np.float32)
             action = np.clip(action, self.action_space.low, self.action_space.high)
@@ -99,3 +107,9 @@ def batch_of_one(obs: Any) -> Any:
     if isinstance(obs, dict):
         return {k: batch_of_one(v) for k, v in obs.items()}
     return torch.from_numpy(np.ascontiguousarray(obs)).unsqueeze(0)
+
+
+def _with_time_axis(batch: Any) -> Any:
+    if isinstance(batch, dict):
+        return {k: _with_time_axis(v) for k, v in batch.items()}
+    return batch.unsqueeze(1)

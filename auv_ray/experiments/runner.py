@@ -30,7 +30,11 @@ logger = logging.getLogger(__name__)
 
 # Algorithm name -> module with ``build_config(plan, seed=..., search_overrides=...)`` and
 # ``ALGORITHM_CLASS``; imported on first use (DreamerV2 imports are heavier than PPO's).
-ALGORITHM_MODULES = {"ppo": "auv_ray.experiments.ppo", "dreamerv2": "auv_ray.experiments.dreamer"}
+ALGORITHM_MODULES = {
+    "ppo": "auv_ray.experiments.ppo",
+    "dreamerv2": "auv_ray.experiments.dreamer",
+    "dreamerv3": "auv_ray.experiments.dreamerv3",
+}
 REPORTER_METRICS = {
     "training_iteration": "iter",
     "num_env_steps_sampled_lifetime": "env steps",

@@ -72,7 +72,7 @@ SWEEP_DIR = _installed_sweep_dir()
 # quick: a CPU laptop; full: thesis scale with the settings that learn here; thesis: the thesis's
 # own Table 3.7 settings, for reproducing it. Every sweep has quick and full.
 BUDGETS = ("quick", "full", "thesis")
-ALGORITHMS = ("dreamerv2", "ppo")
+ALGORITHMS = ("dreamerv2", "ppo", "dreamerv3")  # dreamerv3: RLlib's, flat vector only
 
 # The training-result key checkpoints are ranked by (highest kept), written by the callbacks:
 # the recent training success rate, ties broken by path progress (callbacks.checkpoint_score).
