@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from _scenes import make_scene, pentagon
 
+from auv_ray.envs.image import PATH_RGB, STATIC_OBSTACLE_RGB, VESSEL_OBSTACLE_RGB, WATER_RGB
 from auv_ray.envs.rangefinder import Rangefinder
 from auv_ray.envs.rendering import SceneRenderer
 
@@ -57,19 +58,38 @@ def test_rays_change_pixels(renderer):
     assert np.any(without != with_rays, axis=2).sum() > 200
 
 
-def test_scene_content_is_drawn(renderer):
-    empty = renderer.render(make_scene(path_points_m=_scene().path_points_m), {}, None)
-    full = renderer.render(_scene(), {}, None)
-    assert np.any(empty != full, axis=2).sum() > 500
+def test_scene_content_is_drawn_where_it_is(renderer):
+    scene = _scene()
+    frame = renderer.render(scene, {}, None)
+    to_px = renderer._view_transform(scene)  # the frame's own NED -> pixel map
+
+    def colour_at(point_m) -> tuple[int, ...]:
+        col, row = to_px(np.asarray(point_m, dtype=float))[0]
+        return tuple(int(c) for c in frame[int(round(row)), int(round(col))])
+
+    for center_m in np.asarray(scene.circle_centers_m):
+        assert colour_at(center_m) == STATIC_OBSTACLE_RGB
+    for hull_m in np.asarray(scene.vessel_hulls_m):
+        assert colour_at(hull_m.mean(axis=0)) == VESSEL_OBSTACLE_RGB
+    assert colour_at(scene.path_points_m[300]) == PATH_RGB  # far from vessel, trail, obstacles
+    empty = renderer.render(make_scene(path_points_m=scene.path_points_m), {}, None)
+    assert tuple(int(c) for c in empty[frame.shape[0] - 2, 2]) == WATER_RGB
 
 
-def test_human_mode_draws_to_a_window_and_returns_none():
+def test_human_mode_shows_the_rgb_frame_in_its_window_and_returns_none():
+    import pygame
+
     human = SceneRenderer("human", width_px=320, height_px=240)
+    rgb = SceneRenderer("rgb_array", width_px=320, height_px=240)
+    reading = Rangefinder().measure(_scene())
     try:
         assert human.render(_scene(), {"step": 1}, None) is None
-        assert human.render(_scene(), {"step": 2}, Rangefinder().measure(_scene())) is None
+        assert human.render(_scene(), {"step": 2}, reading) is None
+        shown = pygame.surfarray.array3d(pygame.display.get_surface()).transpose(1, 0, 2)
+        np.testing.assert_array_equal(shown, rgb.render(_scene(), {"step": 2}, reading))
     finally:
         human.close()
+        rgb.close()
     human.close()  # closing twice is harmless
 
 

@@ -72,11 +72,14 @@ def test_ray_address_environment_variable_is_used(capsys, tmp_path, monkeypatch)
     assert "unreachable" in capsys.readouterr().err
 
 
-def test_probe_accepts_a_listening_port():
+def test_probe_accepts_a_listening_port_and_refuses_it_once_closed():
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
         server.listen(1)
-        probe_address(f"127.0.0.1:{server.getsockname()[1]}", timeout_s=1.0)
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        assert probe_address(address, timeout_s=1.0) is None
+    with pytest.raises(ClusterUnreachableError, match=f"'{address}' is unreachable"):
+        probe_address(address, timeout_s=1.0)
 
 
 @pytest.mark.parametrize(
@@ -96,9 +99,11 @@ def test_malformed_address_is_rejected():
         parse_address("head:port")
 
 
-def test_bad_choices_exit_with_usage_error():
+def test_bad_choices_exit_with_usage_error(capsys):
     parser = build_parser()
-    with pytest.raises(SystemExit):
-        parser.parse_args(["--sweep", "seeds", "--budget", "huge"])
-    with pytest.raises(SystemExit):
-        parser.parse_args(["--sweep", "seeds", "--wandb", "sometimes"])
+    for flag, bad, allowed in (("--budget", "huge", "quick"), ("--wandb", "sometimes", "offline")):
+        with pytest.raises(SystemExit) as info:
+            parser.parse_args(["--sweep", "seeds", flag, bad])
+        assert info.value.code == 2
+        err = capsys.readouterr().err
+        assert f"argument {flag}: invalid choice: '{bad}'" in err and allowed in err

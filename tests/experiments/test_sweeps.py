@@ -55,13 +55,24 @@ def test_seeds_sweep_runs_both_algorithms_over_five_seeds():
         assert exp.env == "auv_ray/MovingObstacles-v0"
     ppo = next(e for e in plan.experiments if e.algorithm == "ppo")
     assert ppo.env_config["observation"]["vector"] is True
-    config = trial_config(ppo, ppo.trials()[0])
-    assert (config.lr, config.gamma, config.lambda_) == (2e-4, 0.999, 0.98)
-    assert (config.entropy_coeff, config.num_epochs) == (0.01, 4)
-    assert config.model_config["fcnet_hiddens"] == [256, 128, 64]
     dreamer = next(e for e in plan.experiments if e.algorithm == "dreamerv2")
-    assert dreamer.stop["num_env_steps_sampled_lifetime"] == 1_300_000
     assert dreamer.env_config["observation"]["image"] is True
+
+
+@pytest.mark.parametrize(
+    "name, budget",
+    [(name, budget) for name in sorted(REQUIRED_SWEEPS) for budget in budgets_of(name)],
+)
+def test_every_resolved_setting_reaches_the_built_config(name, budget):
+    """What the file says is what the algorithm gets: each training key, each model key and
+    the env config arrive unchanged in the trial's AlgorithmConfig."""
+    for exp in resolve_sweep(name, budget).experiments:
+        config = trial_config(exp, exp.trials()[0])
+        for key, value in exp.training.items():
+            assert getattr(config, key) == value, f"{name}[{budget}] {exp.algorithm} {key}"
+        for key, value in exp.model.items():
+            assert config.model_config[key] == value, f"{name}[{budget}] model {key}"
+        assert config.env_config == exp.training_env_config
 
 
 def test_quick_budget_fits_two_cores():
