@@ -582,6 +582,9 @@ def glance(prefix: str = "docs/") -> str:
         [r for r in at_last if r["algorithm"] == "dreamerv2"], "successes", "episodes"
     )
     p_pool, _ = _pooled([r for r in at_last if r["algorithm"] == "ppo"], "successes", "episodes")
+    i_pool, i_n = _pooled(
+        [r for r in at_last if r["algorithm"] == "dreamerv2_image"], "successes", "episodes"
+    )
     env = {r["env"]: r for r in _rows(RESULTS / "env_step" / "env_step.csv")}
     ours, theirs = env["MovingObstacles-v0 (image + dense + reward)"], env["gym-auv"]
     (upd,) = (r for r in _update_run() if r["preset"] == "small" and r["obs"] == "vector")
@@ -596,6 +599,12 @@ def glance(prefix: str = "docs/") -> str:
             f"[DreamerV2 against PPO at equal env steps]({prefix}experiments/dreamer-vs-ppo.md)",
             f"DreamerV2 {d_pool}, PPO {p_pool} at 49 k env steps",
             f"{d_n} held-out episodes per algorithm, four seeds",
+        ),
+        (
+            f"[DreamerV2 that sees]({prefix}experiments/dreamer-vs-ppo.md#image), "
+            "image + dense observation",
+            f"DreamerV2 {i_pool} at 49 k env steps",
+            f"{i_n} held-out episodes, two seeds",
         ),
         (
             f"[Env speed against gym-auv]({prefix}environment.md)",
@@ -781,7 +790,8 @@ def glance_figure(path: Path = ROOT / "docs" / "img" / "results_at_a_glance.png"
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from auv_ray.compare import PUBLISHED, steps_label
+    from auv_ray.interpret.comparison import PUBLISHED
+    from auv_ray.interpret.comparison_plots import steps_label
 
     fig, ax = plt.subplots(figsize=(8, 4.2), dpi=100)
     colours = {"dreamerv2": "C3", "ppo": "C0"}
