@@ -12,26 +12,17 @@ class Task:
     env_config: dict  # the observation; the task itself is as registered
 
 
+def _task(env_id: str, *, image: bool = False, lidar: bool = False, vector: bool = False) -> Task:
+    return Task(env_id, {"observation": {"image": image, "lidar": lidar, "vector": vector}})
+
+
 TASKS = {
-    # the 7 dense features alone
-    "path_following": Task(
-        "auv_ray/PathFollowing-v0",
-        {"observation": {"image": False, "lidar": False, "vector": False}},
-    ),
-    "moving_obstacles": Task(
-        "auv_ray/MovingObstacles-v0",
-        {"observation": {"image": False, "lidar": False, "vector": True}},
-    ),
+    "path_following": _task("auv_ray/PathFollowing-v0"),  # the 7 dense features alone
+    "moving_obstacles": _task("auv_ray/MovingObstacles-v0", vector=True),  # dense + 9 sectors
     # The thesis configuration: the 64x64 RGB ego image + the 7 dense features.
-    "moving_obstacles_image": Task(
-        "auv_ray/MovingObstacles-v0",
-        {"observation": {"image": True, "lidar": False, "vector": False}},
-    ),
+    "moving_obstacles_image": _task("auv_ray/MovingObstacles-v0", image=True),
     # Thesis §7.2.1: the full rangefinder (closeness and two velocities per ray, 3 x 256) + dense.
-    "moving_obstacles_lidar": Task(
-        "auv_ray/MovingObstacles-v0",
-        {"observation": {"image": False, "lidar": True, "vector": False}},
-    ),
+    "moving_obstacles_lidar": _task("auv_ray/MovingObstacles-v0", lidar=True),
 }
 
 #: Every arm is this sweep's DreamerV2 at this budget (tune_configs/blocks/dreamerv2_cpu.yaml:
