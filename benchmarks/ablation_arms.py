@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from learning_common import dreamer_reporting
+
 
 @dataclass(frozen=True)
 class Task:
@@ -60,11 +62,7 @@ class Arm:
             "env_config": task.env_config,
             "training": {**CURRENT, **self.training},
             "training_episode_limits": {**CURRENT_EPISODES, **self.episodes},
-            "reporting": {
-                "min_sample_timesteps_per_iteration": eval_every,  # one iteration per evaluation
-                # the training return in the curves: DreamerV2's own window (its default)
-                "metrics_num_episodes_for_smoothing": 10,
-            },
+            "reporting": dreamer_reporting(eval_every),
         }
 
 

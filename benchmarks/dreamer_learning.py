@@ -26,7 +26,13 @@ import learning_common  # noqa: F401  (first: the process environment, before nu
 import gymnasium as gym
 import numpy as np
 import ray
-from learning_common import arm_config, arm_plan, train_evaluate_record, write_curve
+from learning_common import (
+    arm_config,
+    arm_plan,
+    dreamer_reporting,
+    train_evaluate_record,
+    write_curve,
+)
 from ray.rllib.core import DEFAULT_MODULE_ID
 
 from auv_ray.algorithms.dreamerv2 import DreamerV2Config
@@ -95,10 +101,7 @@ def build_config(task: dict, args) -> DreamerV2Config:
         "env_config": task["env_config"],
         "training": training,
         "training_episode_limits": task["training_episode_limits"],
-        "reporting": {
-            "min_sample_timesteps_per_iteration": args.eval_every,
-            "metrics_num_episodes_for_smoothing": 10,  # DreamerV2's own window, as recorded
-        },
+        "reporting": dreamer_reporting(args.eval_every),
     }
     plan = arm_plan(BASE_SWEEP, BASE_BUDGET, "dreamerv2", overrides)
     return arm_config(plan, args.seed)

@@ -63,6 +63,18 @@ def arm_plan(
     return dataclasses.replace(plan, **changes)
 
 
+def dreamer_reporting(eval_every: int) -> dict[str, int]:
+    """A DreamerV2 benchmark's reporting: one iteration per evaluation, and the training return
+    over DreamerV2's own window (its default; the sweeps' trials use 100), as the committed
+    curves were recorded."""
+    from auv_ray.algorithms.dreamerv2 import DreamerV2Config
+
+    return {
+        "min_sample_timesteps_per_iteration": eval_every,
+        "metrics_num_episodes_for_smoothing": DreamerV2Config().metrics_num_episodes_for_smoothing,
+    }
+
+
 def arm_config(plan, seed: int):
     """The RLlib config of ``plan`` for training seed ``seed``, as a sweep trial gets it."""
     if plan.algorithm == "dreamerv2":
