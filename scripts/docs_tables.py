@@ -262,11 +262,12 @@ def dreamer_vs_ppo_pooled() -> str:
     return _table(("algorithm", "env steps", "seeds", "episodes", "success [95 % CI]"), out)
 
 
-def _image_curves() -> dict[int, list[dict[str, str]]]:
+def _observation_curves(name: str) -> dict[int, list[dict[str, str]]]:
+    """Seed -> rows of the committed ``dreamerv2_<name>_kl0.1_seed<k>.csv`` curves."""
     folder = RESULTS / "dreamer_vs_ppo_moving_obstacles" / "curves"
     return {
         int(path.stem.rsplit("seed", 1)[1]): _rows(path)
-        for path in sorted(folder.glob("dreamerv2_image_kl0.1_seed*.csv"))
+        for path in sorted(folder.glob(f"dreamerv2_{name}_kl0.1_seed*.csv"))
     }
 
 
@@ -274,10 +275,11 @@ def _image_curves() -> dict[int, list[dict[str, str]]]:
 MILESTONES = (11010, 25010, 49010)
 
 
-def dreamer_image() -> str:
-    """Image + dense DreamerV2 per seed at its 50-episode evaluations, beside the vector DreamerV2
-    and PPO of the comparison pooled at the same milestone."""
-    curves = _image_curves()
+def _dreamer_observation_table(name: str) -> str:
+    """DreamerV2 on observation ``name`` per seed at its 50-episode evaluations, beside the vector
+    DreamerV2 and PPO of the comparison pooled at the same milestone (rows where every seed got
+    there)."""
+    curves = _observation_curves(name)
     comparison = _comparison()
     out = []
     for rank, steps in enumerate(MILESTONES):
@@ -301,9 +303,19 @@ def dreamer_image() -> str:
             at = [r for r in mine if float(r["milestone"]) == milestone]
             pooled.append(_pooled(at, "successes", "episodes")[0])
         out.append((f"{steps:,}", *cells, *pooled))
-    header = ["env steps", *(f"image seed {s}" for s in sorted(curves)), "image, pooled"]
-    header += ["vector DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
+    header = [*(f"{name} seed {s}" for s in sorted(curves)), f"{name}, pooled"]
+    header = ["env steps", *header, "vector DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
     return _table(header, out)
+
+
+def dreamer_image() -> str:
+    """Image + dense DreamerV2 beside the vector DreamerV2 and PPO."""
+    return _dreamer_observation_table("image")
+
+
+def dreamer_lidar() -> str:
+    """Rangefinder + dense DreamerV2 beside the vector DreamerV2 and PPO."""
+    return _dreamer_observation_table("lidar")
 
 
 def dreamer_settings() -> str:
@@ -758,6 +770,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "dreamer-vs-ppo": dreamer_vs_ppo,
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
     "dreamer-image": dreamer_image,
+    "dreamer-lidar": dreamer_lidar,
     "corner-cutting": corner_cutting,
     "dreamer-settings": dreamer_settings,
     "seeds-quick-trials": seeds_quick_trials,
