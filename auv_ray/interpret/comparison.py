@@ -19,7 +19,7 @@ from typing import Any
 from auv_ray.evaluation.formatting import shown
 from auv_ray.evaluation.stats import Estimate, mean_estimate
 from auv_ray.evaluation.sweep_reports import TrialEvaluation, pooled_evaluation
-from auv_ray.interpret.trial_numbers import EVALUATION, TRAINING, trial_numbers
+from auv_ray.interpret.trial_numbers import EVALUATION, TRAINING, numbers_label, trial_numbers
 from auv_ray.interpret.tune_results import TrialCurves
 
 FINAL_METRICS = ("success_rate", "collision_rate", "episode_return")
@@ -48,18 +48,17 @@ def group_by_algorithm(trials: list[TrialCurves]) -> dict[str, list[TrialCurves]
 def summarise(groups: dict[str, list[TrialCurves]]) -> dict:
     """Per-algorithm final numbers with 95 % CIs across seeds, and per-trial rows (JSON-ready)."""
     algorithms = {}
+    trial_rows = []
     for algorithm, trials in groups.items():
         entry: dict[str, Any] = {"n_trials": len(trials), "seeds": [t.seed for t in trials]}
         for metric in FINAL_METRICS + ("env_steps", "time_total_s"):
             entry[metric] = _across_seeds(metric, [t.final(metric) for t in trials])
-        evaluations = [n.evaluation for n in map(trial_numbers, trials) if n.evaluation]
+        per_trial = [trial_numbers(t) for t in trials]  # each evaluation read once
+        evaluations = [n.evaluation for n in per_trial if n.evaluation]
         entry["shown"] = EVALUATION if evaluations else TRAINING
         entry["evaluation"] = _evaluation_entry(evaluations) if evaluations else None
         algorithms[algorithm] = entry
-    trial_rows = []
-    for trials in groups.values():
-        for t in trials:
-            numbers = trial_numbers(t)
+        for t, numbers in zip(trials, per_trial, strict=True):
             trial_rows.append(
                 {
                     "trial": t.name,
@@ -126,9 +125,7 @@ def _cell(stat: dict, *, percent: bool = False, digits: int = 1, of: int | None 
 def label(entry: dict) -> str:
     """Which numbers an algorithm's row shows, with the episode count of an evaluation."""
     evaluation = entry.get("evaluation")
-    if not evaluation:
-        return "training means"
-    return f"evaluation, {evaluation['episodes']} held-out episodes"
+    return numbers_label(evaluation["episodes"] if evaluation else None)
 
 
 def markdown_report(summary: dict, results_dir: Path) -> str:

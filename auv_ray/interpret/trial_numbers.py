@@ -31,9 +31,14 @@ class TrialNumbers:
     @property
     def label(self) -> str:
         """What the numbers are, for a table's *numbers* column."""
-        if self.evaluation is None:
-            return "training means"
-        return f"evaluation, {self.evaluation.episodes} held-out episodes"
+        return numbers_label(None if self.evaluation is None else self.evaluation.episodes)
+
+
+def numbers_label(evaluation_episodes: int | None) -> str:
+    """A *numbers* column's text: the held-out episodes behind the numbers, or training means."""
+    if evaluation_episodes is None:
+        return "training means"
+    return f"evaluation, {evaluation_episodes} held-out episodes"
 
 
 def training_value(value: float) -> Estimate:
