@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from learning_common import dreamer_reporting
+from learning_common import arm_plan, dreamer_reporting
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,10 @@ class Arm:
     what: str
     training: dict = field(default_factory=dict)  # over CURRENT
     episodes: dict = field(default_factory=dict)  # training env only, over CURRENT_EPISODES
+
+    def plan(self, task: Task, eval_every: int):
+        """The arm's resolved experiment: the base sweep's DreamerV2 with :meth:`overrides`."""
+        return arm_plan(BASE_SWEEP, BASE_BUDGET, "dreamerv2", self.overrides(task, eval_every))
 
     def overrides(self, task: Task, eval_every: int) -> dict:
         """The arm's changes to the base sweep's DreamerV2, for ``learning_common.arm_plan``."""

@@ -26,7 +26,6 @@ from ablation_arms import (
 from learning_common import (
     EVAL_SEED,
     arm_config,
-    arm_plan,
     evaluation_seeds,
     read_curve,
     train_evaluate_record,
@@ -39,8 +38,7 @@ SMALL_HEADING_RAD, LARGE_HEADING_RAD = math.pi / 4, math.pi / 2
 
 def build_config(arm: Arm, seed: int, eval_every: int, task: Task):
     """The arm's DreamerV2 config, built as a sweep trial's (the replay in every checkpoint)."""
-    plan = arm_plan(BASE_SWEEP, BASE_BUDGET, "dreamerv2", arm.overrides(task, eval_every))
-    return arm_config(plan, seed).training(store_replay_in_checkpoint=True)
+    return arm_config(arm.plan(task, eval_every), seed).training(store_replay_in_checkpoint=True)
 
 
 def _eval_env(task: Task):
@@ -179,9 +177,7 @@ def run_arm(arm: Arm, seed: int, args) -> None:
             "seed": seed,
             "base": f"{BASE_SWEEP}[{BASE_BUDGET}]",
             "changes": {**CURRENT, **arm.training},  # to the base, None: the default
-            "training": arm_plan(
-                BASE_SWEEP, BASE_BUDGET, "dreamerv2", arm.overrides(task, args.eval_every)
-            ).training,
+            "training": arm.plan(task, args.eval_every).training,
             "training_episodes": {**CURRENT_EPISODES, **arm.episodes},
             "evaluation_seeds": [EVAL_SEED, EVAL_SEED + args.final_episodes - 1],
             **rows[-1],

@@ -11,15 +11,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import ablation_arms  # noqa: E402
 import ablation_runner  # noqa: E402
-from learning_common import arm_plan  # noqa: E402
 
 from auv_ray.experiments.sweeps import resolve_sweep  # noqa: E402
 
 
 def _training(arm_name: str, task: str = "moving_obstacles") -> dict:
-    arm = ablation_arms.ARMS_BY_NAME[arm_name]
-    overrides = arm.overrides(ablation_arms.TASKS[task], eval_every=2000)
-    return arm_plan(ablation_arms.BASE_SWEEP, ablation_arms.BASE_BUDGET, "dreamerv2", overrides)
+    return ablation_arms.ARMS_BY_NAME[arm_name].plan(ablation_arms.TASKS[task], eval_every=2000)
 
 
 def test_the_arm_that_learned_is_the_shipped_cpu_settings():
