@@ -9,9 +9,16 @@ reports success, collisions, return and the mean |cross-track error| over all st
 steps within 100 m (arclength) of a path corner (``auv_ray.envs.path.Path.corner_arclengths``),
 each with its 95 % interval, as ``los.csv`` and ``los.md`` under ``--out``.
 
+``--agents DIR`` does the same for trained agents: the episode files that ``sample_efficiency.py``
+writes at each milestone (``DIR/<algo>_<mode>[_on_<env>]_seed<k>_<steps>.csv``, ``<mode>`` the
+look-ahead mode it trained and was evaluated in), every seed's episodes at the last
+milestone pooled per algorithm, mode and env, as ``agents.csv`` and ``agents.md`` under ``--out``.
+
 Usage::
 
     python benchmarks/corner_cutting.py --episodes 100 --out benchmarks/results/corner_cutting
+    python benchmarks/corner_cutting.py --agents benchmarks/results/corner_cutting/episodes \\
+        --out benchmarks/results/corner_cutting
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import argparse
 import csv
 import math
 import os
+import re
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -30,6 +38,9 @@ from learning_common import EVAL_SEED  # noqa: E402  (the held-out seeds of ever
 ENVS = ("auv_ray/PathFollowing-v0", "auv_ray/MovingObstacles-v0")
 MODES = ("path", "tangent")
 COLUMNS = (
+    "algorithm",
+    "seeds",
+    "env_steps",
     "env",
     "lookahead_mode",
     "episodes",
@@ -78,6 +89,52 @@ def los_outcomes(env_id: str, mode: str, episodes: int) -> list:
     return outcomes
 
 
+#: ``<algo>_<mode>[_on_<env name>]_seed<k>_<env steps>.csv``, as sample_efficiency.py names them.
+EPISODES_FILE = re.compile(
+    r"(?P<algo>[a-z0-9]+)_(?P<mode>path|tangent)(?:_on_(?P<env>[A-Za-z]+-v\d+))?"
+    r"_seed(?P<seed>\d+)_(?P<steps>\d+)\.csv"
+)
+
+
+def agent_outcomes(folder: Path, trained_env: str) -> dict[tuple[str, str, str], dict]:
+    """(algorithm, env id, mode) → the seeds, their last milestone and its episodes' outcomes
+    read from ``folder`` (episodes without ``_on_<env>`` ran on ``trained_env``)."""
+    from auv_ray.envs.episode_metrics import EpisodeOutcome
+
+    files: dict[tuple[str, str, str], dict[int, tuple[int, Path]]] = {}
+    for path in sorted(folder.glob("*.csv")):
+        match = EPISODES_FILE.fullmatch(path.name)
+        if match is None:
+            raise SystemExit(f"{path}: not an episodes file (<algo>_<mode>_seed<k>_<steps>.csv)")
+        env_id = f"auv_ray/{match['env']}" if match["env"] else trained_env
+        seeds = files.setdefault((match["algo"], env_id, match["mode"]), {})
+        steps, seed = int(match["steps"]), int(match["seed"])
+        if steps >= seeds.get(seed, (-1, path))[0]:
+            seeds[seed] = (steps, path)
+    groups = {}
+    for key, seeds in files.items():
+        outcomes = []
+        for _, path in seeds.values():
+            with path.open(newline="") as handle:
+                for row in csv.DictReader(handle):
+                    outcomes.append(
+                        EpisodeOutcome(
+                            success=row["success"] == "True",
+                            collision=row["collision"] == "True",
+                            progress=math.nan,
+                            mean_cross_track_error_m=float(row["mean_cross_track_error_m"]),
+                            length=int(row["length"]),
+                            episode_return=float(row["episode_return"]),
+                            mean_cross_track_error_near_corners_m=float(
+                                row["mean_cross_track_error_near_corners_m"]
+                            ),
+                        )
+                    )
+        steps = sorted({steps for steps, _ in seeds.values()})
+        groups[key] = {"seeds": sorted(seeds), "env_steps": steps, "outcomes": outcomes}
+    return groups
+
+
 def summarize(env_id: str, mode: str, outcomes: list) -> dict:
     from auv_ray.evaluation.stats import mean_estimate, rate_estimate
 
@@ -85,6 +142,9 @@ def summarize(env_id: str, mode: str, outcomes: list) -> dict:
     cte = mean_estimate([o.mean_cross_track_error_m for o in outcomes])
     corners = mean_estimate([o.mean_cross_track_error_near_corners_m for o in outcomes])
     return {
+        "algorithm": "los",
+        "seeds": "",
+        "env_steps": "",
         "env": env_id,
         "lookahead_mode": mode,
         "episodes": len(outcomes),
@@ -105,16 +165,16 @@ def summarize(env_id: str, mode: str, outcomes: list) -> dict:
 
 def markdown(rows: list[dict]) -> str:
     lines = [
-        "| env | look-ahead | success [95 % CI] | collisions | return | mean abs. CTE [m] "
-        "| within 100 m of a corner [m] | change near corners |",
-        "|---|---|---|---|---|---|---|---|",
+        "| algorithm | env | look-ahead | success [95 % CI] | collisions | return "
+        "| mean abs. CTE [m] | within 100 m of a corner [m] | change near corners |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    base = {row["env"]: row for row in rows if row["lookahead_mode"] == "path"}
+    base = {(row["algorithm"], row["env"]): row for row in rows if row["lookahead_mode"] == "path"}
     for row in rows:
-        reference = base[row["env"]]["cte_near_corners_m_mean"]
+        reference = base[row["algorithm"], row["env"]]["cte_near_corners_m_mean"]
         change = row["cte_near_corners_m_mean"] / reference - 1.0
         lines.append(
-            f"| {row['env'].split('/')[-1]} | {row['lookahead_mode']} "
+            f"| {row['algorithm']} | {row['env'].split('/')[-1]} | {row['lookahead_mode']} "
             f"| {100 * row['success_rate']:.0f} % [{100 * row['success_ci_low']:.0f}, "
             f"{100 * row['success_ci_high']:.0f}] | {100 * row['collision_rate']:.0f} % "
             f"| {row['return_mean']:+.0f} | {_interval(row, 'cte_m')} "
@@ -135,19 +195,36 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/corner_cutting"))
+    parser.add_argument("--agents", type=Path, help="folder of trained agents' episode files")
+    parser.add_argument(
+        "--trained-env", default=ENVS[1], help="the env the agents trained on (--agents)"
+    )
     args = parser.parse_args()
-    rows = [
-        summarize(env_id, mode, los_outcomes(env_id, mode, args.episodes))
-        for env_id in ENVS
-        for mode in MODES
-    ]
+    if args.agents is None:
+        name = "los"
+        rows = [
+            summarize(env_id, mode, los_outcomes(env_id, mode, args.episodes))
+            for env_id in ENVS
+            for mode in MODES
+        ]
+    else:
+        name = "agents"
+        rows = []
+        for (algo, env_id, mode), group in sorted(
+            agent_outcomes(args.agents, args.trained_env).items()
+        ):
+            row = summarize(env_id, mode, group["outcomes"])
+            row["algorithm"] = algo
+            row["seeds"] = " ".join(str(s) for s in group["seeds"])
+            row["env_steps"] = " ".join(str(s) for s in group["env_steps"])
+            rows.append(row)
     args.out.mkdir(parents=True, exist_ok=True)
-    with (args.out / "los.csv").open("w", newline="") as handle:
+    with (args.out / f"{name}.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, COLUMNS)
         writer.writeheader()
         writer.writerows(rows)
     table = markdown(rows)
-    (args.out / "los.md").write_text(table)
+    (args.out / f"{name}.md").write_text(table)
     print(table)
 
 

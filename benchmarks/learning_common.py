@@ -8,7 +8,8 @@ Import it before numpy, torch or ray (``benchmarks/`` is the script's folder, so
   overrides merged over it the way a sweep file that ``extends`` merges (``null`` removes a key),
   so that a benchmark's settings are the sweep's, and what differs is written beside the arm.
 - :func:`arm_config`: that plan built by the sweeps' own config builder
-  (``auv_ray.experiments.dreamer.build_config`` / ``ppo.build_config``).
+  (``auv_ray.experiments.dreamer.build_config``, ``dreamerv3.build_config``,
+  ``ppo.build_config``).
 - :data:`EVAL_SEED`: evaluation episode ``i`` of every benchmark uses seed ``EVAL_SEED + i``,
   seeds that training never uses (training seeds are small integers, the sweep's own final
   evaluation starts at 1 000 000).
@@ -81,6 +82,10 @@ def arm_config(plan, seed: int):
         from auv_ray.experiments import dreamer
 
         return dreamer.build_config(plan, seed=seed)
+    if plan.algorithm == "dreamerv3":
+        from auv_ray.experiments import dreamerv3
+
+        return dreamerv3.build_config(plan, seed=seed)
     from auv_ray.experiments import ppo
 
     return ppo.build_config(plan, seed=seed)

@@ -1,21 +1,28 @@
-"""PPO against DreamerV2 at equal env steps on a vessel task, evaluated on held-out seeds.
+"""PPO, DreamerV2 and RLlib's DreamerV3 at equal env steps on a vessel task, evaluated on
+held-out seeds.
 
-PPO trains with a sweep's settings (default: the ``seeds`` sweep's quick budget, the flat vector
-observation on auv_ray/MovingObstacles-v0), one process and one CPU per seed. At the iteration
-nearest each ``--milestones`` env-step count it runs ``--episodes`` greedy episodes on the task as
-defined, with the same held-out seeds as ``dreamer_ablation.py`` (500,000 + i, never used in
-training), and appends a row to ``<out>/ppo.csv``.
+``--algo`` (default PPO) trains with a sweep's settings (default: the ``seeds`` sweep's quick
+budget, the flat vector observation on auv_ray/MovingObstacles-v0; DreamerV3: ``--sweep
+contenders``), one process and one CPU per seed, optionally in another ``--lookahead-mode``. At
+the iteration nearest each ``--milestones`` env-step count it runs ``--episodes`` greedy episodes
+on the task as defined (and on each ``--eval-env``), with the same held-out seeds as
+``dreamer_ablation.py`` (500,000 + i, never used in training), appends a row to
+``<out>/<label>.csv`` (``ppo``, ``dreamerv3``, ``ppo_tangent`` ...) and writes the episodes'
+outcomes (success, collision, return, cross-track error overall and near corners) to
+``<out>/episodes/<label>_seed<k>_<milestone>.csv``, which ``corner_cutting.py --agents`` reads.
 
-``--summarize`` puts those rows beside the DreamerV2 evaluations that ``dreamer_ablation.py``
-ran with the same episode count (its ``--wide-eval-at`` rows and final rows) and writes
-``comparison.csv``, ``comparison.md``, ``pooled.md`` (each algorithm's seeds pooled at each
-milestone) and ``comparison.png`` (success with 95 % Wilson intervals over env steps, one line per
-algorithm and seed). Each DreamerV2 group is ``--dreamer-dir [LABEL=]DIR`` (an arm folder of
-``seed<k>/curve.csv``) or ``--dreamer-curves LABEL=GLOB`` (curve files named ``*seed<k>.csv``, as
-committed); ``--ppo-csv`` takes the PPO rows of an earlier ``comparison.csv`` instead of
-``<out>/ppo.csv``::
+``--summarize`` puts the PPO rows (and all rows of each ``--contender-csv``) beside the DreamerV2
+evaluations that ``dreamer_ablation.py`` ran with the same episode count (its ``--wide-eval-at``
+rows and final rows) and writes ``comparison.csv``, ``comparison.md``, ``pooled.md`` (each
+algorithm's seeds pooled at each milestone) and ``comparison.png`` (success with 95 % Wilson
+intervals over env steps, one line per algorithm and seed). Each DreamerV2 group is
+``--dreamer-dir [LABEL=]DIR`` (an arm folder of ``seed<k>/curve.csv``) or ``--dreamer-curves
+LABEL=GLOB`` (curve files named ``*seed<k>.csv``, as committed); ``--ppo-csv`` takes the PPO rows
+of an earlier ``comparison.csv`` instead of ``<out>/ppo.csv``::
 
     python benchmarks/sample_efficiency.py --out results/ppo_mo --seeds 0 1
+    python benchmarks/sample_efficiency.py --out results/dv3_mo --algo dreamerv3 \\
+        --sweep contenders --milestones 12000 25000
     python benchmarks/sample_efficiency.py --out results/ppo_mo --summarize \\
         --dreamer-dir results/mo/retnorm-entropy1e-2 --results-dir benchmarks/results/mo
 """
@@ -94,32 +101,66 @@ def _append_row(path: Path, row: dict) -> None:
         writer.writerow(row)
 
 
-def train_ppo(seed: int, args) -> None:
-    """Train one PPO seed to the last milestone, evaluating at the iteration nearest each."""
+#: Per evaluated episode, beside each milestone's row (``<out>/episodes/``).
+EPISODE_COLUMNS = (
+    "success",
+    "collision",
+    "episode_return",
+    "length",
+    "mean_cross_track_error_m",
+    "mean_cross_track_error_near_corners_m",
+)
+
+
+def run_label(algorithm: str, lookahead_mode: str | None) -> str:
+    """``ppo``, ``dreamerv3``, ...; ``ppo_tangent`` for a run in look-ahead mode ``tangent``."""
+    return algorithm if lookahead_mode is None else f"{algorithm}_{lookahead_mode}"
+
+
+def contender_plan(args):
+    """The trained experiment: ``--algo`` of ``--sweep[--budget]``, in ``--lookahead-mode``."""
+    from learning_common import arm_plan
+
+    overrides = {}
+    if args.lookahead_mode is not None:
+        overrides["env_config"] = {"lookahead_mode": args.lookahead_mode}
+    return arm_plan(args.sweep, args.budget, args.algo, overrides)
+
+
+def train_contender(seed: int, args) -> None:
+    """Train one seed of ``--algo`` to the last milestone, evaluating at the iteration nearest
+    each on ``--episodes`` held-out seeds: a row per milestone in ``<out>/<label>.csv`` (label:
+    :func:`run_label`), the episodes' outcomes in ``<out>/episodes/``; with ``--eval-env`` the
+    same on other envs (the same env config), ``<label>_on_<env name>`` beside them."""
     import ray
     import torch
+    from learning_common import arm_config
     from ray.rllib.core import DEFAULT_MODULE_ID
 
-    from auv_ray.evaluation.policy import greedy_episodes
-    from auv_ray.experiments import ppo
+    from auv_ray.evaluation.policy import greedy_outcomes
     from auv_ray.experiments.environments import create_env, register_experiment_env
-    from auv_ray.experiments.sweeps import resolve_sweep
 
     torch.set_num_threads(1)
-    rows_path = args.out / "ppo.csv"
+    label = run_label(args.algo, args.lookahead_mode)
+    rows_path = args.out / f"{label}.csv"
     done = {int(r["milestone"]) for r in _read_rows(rows_path) if int(r["seed"]) == seed}
     milestones = [m for m in sorted(args.milestones) if m not in done]
     if not milestones:
-        print(f"ppo seed {seed}: every milestone already evaluated", flush=True)
+        print(f"{label} seed {seed}: every milestone already evaluated", flush=True)
         return
     if done:  # no checkpoints: a seed is trained in one go
-        raise SystemExit(f"ppo seed {seed} has only some milestones in {rows_path}; remove them")
-    (plan,) = resolve_sweep(args.sweep, args.budget, algorithms=["ppo"]).experiments
+        raise SystemExit(
+            f"{label} seed {seed} has only some milestones in {rows_path}; remove them"
+        )
+    plan = contender_plan(args)
+    eval_envs = {plan.env: label}
+    for env_id in args.eval_env or []:
+        eval_envs.setdefault(env_id, f"{label}_on_{env_id.split('/')[-1]}")
     ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
     try:
         register_experiment_env(plan.env)
-        algo = ppo.build_config(plan, seed=seed).build_algo()
-        eval_env = create_env(plan.env, plan.env_config)  # the task as defined
+        algo = arm_config(plan, seed).build_algo()
+        envs = {env_id: create_env(env_id, plan.env_config) for env_id in eval_envs}  # as defined
         start = time.time()
         previous = 0
         while milestones:
@@ -134,23 +175,33 @@ def train_ppo(seed: int, args) -> None:
                 continue
             milestone = milestones.pop(0)
             module = algo.get_module(DEFAULT_MODULE_ID)
-            seeds = evaluation_seeds(args.episodes)
-            returns, successes = greedy_episodes(module, eval_env, seeds)
-            row = _evaluation_row(
-                algorithm="ppo",
-                seed=seed,
-                milestone=milestone,
-                env_steps=env_steps,
-                successes=int(sum(successes)),
-                episodes=len(successes),
-                return_mean=np.mean(returns),
-                wall_s=time.time() - start,
-            )
-            _append_row(rows_path, row)
-            print(json.dumps(row), flush=True)
+            for env_id, name in eval_envs.items():
+                outcomes = greedy_outcomes(module, envs[env_id], evaluation_seeds(args.episodes))
+                episodes_csv = args.out / "episodes" / f"{name}_seed{seed}_{milestone}.csv"
+                _write_episodes(episodes_csv, outcomes)
+                row = _evaluation_row(
+                    algorithm=label,
+                    seed=seed,
+                    milestone=milestone,
+                    env_steps=env_steps,
+                    successes=sum(o.success for o in outcomes),
+                    episodes=len(outcomes),
+                    return_mean=np.mean([o.episode_return for o in outcomes]),
+                    wall_s=time.time() - start,
+                )
+                _append_row(args.out / f"{name}.csv", row)
+                print(json.dumps({"eval_env": env_id, **row}), flush=True)
         algo.stop()
     finally:
         ray.shutdown()
+
+
+def _write_episodes(path: Path, outcomes: list) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS)
+        writer.writeheader()
+        writer.writerows({k: getattr(o, k) for k in EPISODE_COLUMNS} for o in outcomes)
 
 
 def dreamer_curves(dreamer_dir: Path) -> dict[int, list[dict]]:
@@ -212,6 +263,11 @@ def summarize(args) -> None:
         for r in ppo_rows
         if r["algorithm"] == "ppo"
     ]
+    for path in args.contender_csv or []:  # every row: train_contender's own files
+        rows += [
+            {k: (v if k == "algorithm" else float(v)) for k, v in r.items()}
+            for r in _read_rows(path)
+        ]
     groups: dict[str, dict[int, list[dict]]] = {}
     for text in args.dreamer_dir or []:
         label, folder = _labelled(text, "dreamerv2")
@@ -361,8 +417,19 @@ def _groups(rows: list[dict]) -> dict[tuple, list[dict]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/sample_efficiency"))
-    parser.add_argument("--sweep", default="seeds", help="sweep file whose PPO entry trains")
+    parser.add_argument("--sweep", default="seeds", help="sweep file whose --algo entry trains")
     parser.add_argument("--budget", default="quick")
+    parser.add_argument("--algo", default="ppo", choices=("ppo", "dreamerv2", "dreamerv3"))
+    parser.add_argument(
+        "--lookahead-mode",
+        choices=("path", "tangent"),
+        help="env config lookahead_mode of training and evaluation (default: the sweep's)",
+    )
+    parser.add_argument(
+        "--eval-env",
+        action="append",
+        help="evaluate on this env id too, with the same env config (repeatable)",
+    )
     parser.add_argument("--seeds", type=int, nargs="*", default=[0, 1])
     parser.add_argument("--milestones", type=int, nargs="*", default=[12_000, 25_000, 50_000])
     parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes")
@@ -382,6 +449,12 @@ def main() -> None:
         type=Path,
         help="take PPO's rows from this comparison.csv (default out/ppo.csv)",
     )
+    parser.add_argument(
+        "--contender-csv",
+        type=Path,
+        action="append",
+        help="all rows of this <out>/<label>.csv of a training run (repeatable), e.g. dreamerv3",
+    )
     parser.add_argument("--results-dir", type=Path, help="where --summarize writes (default --out)")
     parser.add_argument(
         "--title", default="auv_ray/MovingObstacles-v0, vector observation", help="of the plot"
@@ -393,7 +466,7 @@ def main() -> None:
         summarize(args)
         return
     for seed in args.seeds:
-        train_ppo(seed, args)
+        train_contender(seed, args)
 
 
 if __name__ == "__main__":

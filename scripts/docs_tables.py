@@ -329,20 +329,25 @@ def dreamer_settings() -> str:
     return _table(("setting", "default", "allowed", "meaning"), rows)
 
 
-def corner_cutting() -> str:
-    """``benchmarks/corner_cutting.py``: the LOS controller in both look-ahead modes."""
-    rows = _rows(RESULTS / "corner_cutting" / "los.csv")
+def _corner_table(name: str, with_algorithm: bool) -> str:
+    """``benchmarks/results/corner_cutting/<name>.csv``: each mode beside the ``path`` mode of the
+    same algorithm and env."""
+    rows = _rows(RESULTS / "corner_cutting" / f"{name}.csv")
     along = {
-        r["env"]: float(r["cte_near_corners_m_mean"]) for r in rows if r["lookahead_mode"] == "path"
+        (r.get("algorithm"), r["env"]): float(r["cte_near_corners_m_mean"])
+        for r in rows
+        if r["lookahead_mode"] == "path"
     }
     out = []
     for r in rows:
         near = float(r["cte_near_corners_m_mean"])
-        change = f"{100 * (near / along[r['env']] - 1):+.0f} %"
+        change = f"{100 * (near / along[r.get('algorithm'), r['env']] - 1):+.0f} %"
         if r["lookahead_mode"] == "path":
             change = "–"
+        first = (r["algorithm"], r["seeds"]) if with_algorithm else ()
         out.append(
             (
+                *first,
                 r["env"].split("/")[-1],
                 r["lookahead_mode"],
                 r["episodes"],
@@ -354,9 +359,20 @@ def corner_cutting() -> str:
                 change,
             )
         )
-    header = ("env", "look-ahead", "episodes", "success [95 % CI]", "collisions", "return")
+    header = ("algorithm", "seeds") if with_algorithm else ()
+    header += ("env", "look-ahead", "episodes", "success [95 % CI]", "collisions", "return")
     header += ("mean abs. CTE [m]", "within 100 m of a corner [m]", "near corners vs path")
     return _table(header, out)
+
+
+def corner_cutting() -> str:
+    """``benchmarks/corner_cutting.py``: the LOS controller in both look-ahead modes."""
+    return _corner_table("los", with_algorithm=False)
+
+
+def corner_cutting_agents() -> str:
+    """``benchmarks/corner_cutting.py --agents``: trained agents in both look-ahead modes."""
+    return _corner_table("agents", with_algorithm=True)
 
 
 def _ci_m(row: dict[str, str], stem: str) -> str:
@@ -772,6 +788,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "dreamer-image": dreamer_image,
     "dreamer-lidar": dreamer_lidar,
     "corner-cutting": corner_cutting,
+    "corner-cutting-agents": corner_cutting_agents,
     "dreamer-settings": dreamer_settings,
     "seeds-quick-trials": seeds_quick_trials,
     "seeds-quick-pooled": seeds_quick_pooled,

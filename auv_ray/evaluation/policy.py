@@ -22,6 +22,8 @@ from ray.rllib.core.columns import Columns
 from ray.rllib.core.rl_module.rl_module import RLModule
 from ray.rllib.utils.spaces.space_utils import unsquash_action
 
+from auv_ray.envs.episode_metrics import EpisodeOutcome, EpisodeTally
+
 if TYPE_CHECKING:
     from ray.rllib.core.rl_module.torch.torch_rl_module import TorchRLModule
 
@@ -81,25 +83,33 @@ class ModulePolicy:
         return action
 
 
-def greedy_episodes(
+def greedy_outcomes(
     module: RLModule, env: gym.Env, seeds: range | list[int]
-) -> tuple[list[float], list[bool]]:
+) -> list[EpisodeOutcome]:
     """One deterministic episode per seed (env and module sampling reseeded by it), in-process:
-    the returns and whether each reached the goal without a collision."""
+    each episode's outcome (success, collision, return, cross-track error overall and near
+    corners), tallied as training and ``python -m auv_ray.evaluate`` tally it."""
     policy = ModulePolicy(module, env.action_space)
-    returns, successes = [], []
+    outcomes = []
     for seed in seeds:
         obs, _ = env.reset(seed=int(seed))
         policy.reset(int(seed))
-        done, total = False, 0.0
-        info: dict[str, Any] = {}
+        tally = EpisodeTally()
+        done = False
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += float(reward)
+            tally.add_step(info, float(reward))
             done = terminated or truncated
-        returns.append(total)
-        successes.append(bool(info.get("reached_goal", False)) and not info.get("collision", False))
-    return returns, successes
+        outcomes.append(tally.outcome())
+    return outcomes
+
+
+def greedy_episodes(
+    module: RLModule, env: gym.Env, seeds: range | list[int]
+) -> tuple[list[float], list[bool]]:
+    """:func:`greedy_outcomes`' returns and whether each reached the goal without a collision."""
+    outcomes = greedy_outcomes(module, env, seeds)
+    return [o.episode_return for o in outcomes], [o.success for o in outcomes]
 
 
 def batch_of_one(obs: Any) -> Any:
