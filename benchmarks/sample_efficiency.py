@@ -354,8 +354,13 @@ _STYLES = ("o-", "s--", "^:", "D-.")
 
 
 #: Colour per algorithm label; other labels take the rest of matplotlib's cycle.
-COLOURS = {"ppo": "tab:blue", "dreamerv2": "tab:red", "dreamerv2 image": "tab:green"}
-COLOURS["dreamerv2 lidar"] = "tab:purple"
+COLOURS = {
+    "ppo": "tab:blue",
+    "dreamerv2": "tab:red",
+    "dreamerv2_image": "tab:orange",
+    "dreamerv2_lidar": "tab:brown",
+    "dreamerv3": "tab:green",
+}
 
 
 def _plot(
@@ -367,7 +372,7 @@ def _plot(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(11, 4.5))
-    spare = iter(("tab:orange", "tab:brown", "tab:olive", "tab:cyan"))
+    spare = iter(("tab:purple", "tab:olive", "tab:cyan", "tab:pink"))
     colors = {**COLOURS}
     for label in sorted({r["algorithm"] for r in rows} - set(colors)):
         colors[label] = next(spare, "k")

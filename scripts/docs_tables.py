@@ -613,6 +613,9 @@ def glance(prefix: str = "docs/") -> str:
     i_pool, i_n = _pooled(
         [r for r in at_last if r["algorithm"] == "dreamerv2_image"], "successes", "episodes"
     )
+    l_pool, l_n = _pooled(
+        [r for r in at_last if r["algorithm"] == "dreamerv2_lidar"], "successes", "episodes"
+    )
     env = {r["env"]: r for r in _rows(RESULTS / "env_step" / "env_step.csv")}
     ours, theirs = env["MovingObstacles-v0 (image + dense + reward)"], env["gym-auv"]
     (upd,) = (r for r in _update_run() if r["preset"] == "small" and r["obs"] == "vector")
@@ -633,6 +636,12 @@ def glance(prefix: str = "docs/") -> str:
             "image + dense observation",
             f"DreamerV2 {i_pool} at 49 k env steps",
             f"{i_n} held-out episodes, two seeds",
+        ),
+        (
+            f"[DreamerV2 on the rangefinder]({prefix}experiments/dreamer-vs-ppo.md#lidar), "
+            "3 × 256 rays + dense (thesis §7.2.1)",
+            f"DreamerV2 {l_pool} at 49 k env steps",
+            f"{l_n} held-out episodes, two seeds",
         ),
         (
             f"[Env speed against gym-auv]({prefix}environment.md)",
