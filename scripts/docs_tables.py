@@ -318,6 +318,35 @@ def dreamer_lidar() -> str:
     return _dreamer_observation_table("lidar")
 
 
+def dreamerv3_contender() -> str:
+    """RLlib's DreamerV3 per seed at its milestones, beside DreamerV2 and PPO pooled there."""
+    comparison = _comparison()
+    dv3 = [r for r in comparison if r["algorithm"] == "dreamerv3"]
+    seeds = sorted({_seed(r["seed"]) for r in dv3})
+    out = []
+    for rank, milestone in enumerate(sorted({float(r["milestone"]) for r in dv3})):
+        at = sorted(
+            (r for r in dv3 if float(r["milestone"]) == milestone), key=lambda r: _seed(r["seed"])
+        )
+        if len(at) != len(seeds):
+            continue  # not every seed got there yet
+        cells = [f"{_success(r)}, {_signed(float(r['return_mean']))}" for r in at]
+        pooled = [_pooled(at, "successes", "episodes")[0]]
+        for algo in ("dreamerv2", "ppo"):
+            mine = [r for r in comparison if r["algorithm"] == algo]
+            nearest = sorted({float(r["milestone"]) for r in mine})[rank]
+            pooled.append(
+                _pooled(
+                    [r for r in mine if float(r["milestone"]) == nearest], "successes", "episodes"
+                )[0]
+            )
+        steps = sorted(int(float(r["env_steps"])) for r in at)
+        out.append((f"{steps[0]:,}–{steps[-1]:,}", *cells, *pooled))
+    header = ["env steps", *(f"DreamerV3 seed {s}" for s in seeds), "DreamerV3, pooled"]
+    header += ["DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
+    return _table(header, out)
+
+
 def dreamer_settings() -> str:
     """Every DreamerV2 hyperparameter: default, allowed values, meaning (``settings.SETTINGS``)."""
     from auv_ray.algorithms.dreamerv2.settings import SETTINGS
@@ -796,6 +825,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
     "dreamer-image": dreamer_image,
     "dreamer-lidar": dreamer_lidar,
+    "dreamerv3-contender": dreamerv3_contender,
     "corner-cutting": corner_cutting,
     "corner-cutting-agents": corner_cutting_agents,
     "dreamer-settings": dreamer_settings,
