@@ -28,6 +28,10 @@ budgets:
         # on one core (docs: update speed). 32: ~470 updates, under an hour, where DreamerV2's
         # train_every 5 at B 16 x L 32 replays ~100 steps per env step.
         training: {training_ratio: 32}
+        # RLlib 2.60's DreamerV3 does at least one update after each sampled fragment (its
+        # measured ratio stays 0), so the ratio holds only with 1024 / 32 = 32-step fragments;
+        # with RLlib's 1-step fragments it trains at 1024 (refused at setup).
+        env_runners: {rollout_fragment_length: 32}
         stop: {num_env_steps_sampled_lifetime: 15000, time_total_s: 7200}
   full:
     algorithms:

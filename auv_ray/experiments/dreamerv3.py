@@ -52,8 +52,31 @@ TRAINING_RULES = {
 
 
 def trial_errors(config: DreamerV3Config) -> list[tuple[str, str]]:
-    """None beyond ``DreamerV3Config.validate()``."""
-    return []
+    """A ``training_ratio`` that RLlib 2.60's DreamerV3 would not keep.
+
+    Its measured training ratio stays 0 (it never counts trained steps), so after every sample of
+    ``rollout_fragment_length`` x ``num_envs_per_env_runner`` env steps it replays
+    ``training_ratio`` times that many steps in whole B x T batches, at least one: a ratio that
+    is not a multiple of B x T per sample would train at a higher one, silently (ratio 32 with
+    RLlib's one-step fragments trains at 1024).
+    """
+    replayed = config.batch_size_B * config.batch_length_T
+    sampled = config.get_rollout_fragment_length() * config.num_envs_per_env_runner
+    ratio = config.training_ratio
+    wanted = ratio * sampled
+    if wanted % replayed == 0:
+        return []
+    updates = -(-int(wanted) // replayed)  # whole batches, at least one
+    return [
+        (
+            "training_ratio",
+            f"= {ratio:g}: RLlib's DreamerV3 would train at {updates * replayed / sampled:g} "
+            f"replayed steps per env step (whole batches of B x T = {replayed} after every "
+            f"{sampled} sampled env steps); training_ratio x env_runners.rollout_fragment_length "
+            f"x num_envs_per_env_runner must be a multiple of B x T (for {ratio:g}: "
+            f"rollout_fragment_length {replayed / ratio:g})",
+        )
+    ]
 
 
 def build_config(
