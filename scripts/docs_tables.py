@@ -341,7 +341,8 @@ def dreamerv3_contender() -> str:
                 )[0]
             )
         steps = sorted(int(float(r["env_steps"])) for r in at)
-        out.append((f"{steps[0]:,}–{steps[-1]:,}", *cells, *pooled))
+        span = f"{steps[0]:,}" if steps[0] == steps[-1] else f"{steps[0]:,}–{steps[-1]:,}"
+        out.append((span, *cells, *pooled))
     header = ["env steps", *(f"DreamerV3 seed {s}" for s in seeds), "DreamerV3, pooled"]
     header += ["DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
     return _table(header, out)
