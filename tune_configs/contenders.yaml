@@ -24,8 +24,9 @@ budgets:
     algorithms:
       dreamerv3:
         # RLlib's training_ratio 1024 replays 1024 steps per env step, one B 16 x T 64 update
-        # per env step: 15 k updates for 15 k env steps, ~11 h at the ~2.7 s an XS update takes
-        # on one core (docs: update speed). 32: ~470 updates, under an hour, where DreamerV2's
+        # per env step: 15 k updates for 15 k env steps, ~15 h at the ~3.7 s an XS update took
+        # on one core, two trials side by side (docs: DreamerV2 against PPO). 32: ~470 updates,
+        # about 30 min plus evaluation (384 updates and 50 episodes took 49 min), where DreamerV2's
         # train_every 5 at B 16 x L 32 replays ~100 steps per env step.
         training: {training_ratio: 32}
         # RLlib 2.60's DreamerV3 does at least one update after each sampled fragment (its
