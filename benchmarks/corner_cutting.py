@@ -33,7 +33,7 @@ from pathlib import Path
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import numpy as np  # noqa: E402
-from learning_common import EVAL_SEED  # noqa: E402  (the held-out seeds of every benchmark)
+from learning_common import EVAL_SEED, read_episodes  # noqa: E402  (held-out seeds)
 
 ENVS = ("auv_ray/PathFollowing-v0", "auv_ray/MovingObstacles-v0")
 MODES = ("path", "tangent")
@@ -99,8 +99,6 @@ EPISODES_FILE = re.compile(
 def agent_outcomes(folder: Path, trained_env: str) -> dict[tuple[str, str, str], dict]:
     """(algorithm, env id, mode) → the seeds, their last milestone and its episodes' outcomes
     read from ``folder`` (episodes without ``_on_<env>`` ran on ``trained_env``)."""
-    from auv_ray.envs.episode_metrics import EpisodeOutcome
-
     files: dict[tuple[str, str, str], dict[int, tuple[int, Path]]] = {}
     for path in sorted(folder.glob("*.csv")):
         match = EPISODES_FILE.fullmatch(path.name)
@@ -113,23 +111,7 @@ def agent_outcomes(folder: Path, trained_env: str) -> dict[tuple[str, str, str],
             seeds[seed] = (steps, path)
     groups = {}
     for key, seeds in files.items():
-        outcomes = []
-        for _, path in seeds.values():
-            with path.open(newline="") as handle:
-                for row in csv.DictReader(handle):
-                    outcomes.append(
-                        EpisodeOutcome(
-                            success=row["success"] == "True",
-                            collision=row["collision"] == "True",
-                            progress=math.nan,
-                            mean_cross_track_error_m=float(row["mean_cross_track_error_m"]),
-                            length=int(row["length"]),
-                            episode_return=float(row["episode_return"]),
-                            mean_cross_track_error_near_corners_m=float(
-                                row["mean_cross_track_error_near_corners_m"]
-                            ),
-                        )
-                    )
+        outcomes = [o for _, path in seeds.values() for o in read_episodes(path)]
         steps = sorted({steps for steps, _ in seeds.values()})
         groups[key] = {"seeds": sorted(seeds), "env_steps": steps, "outcomes": outcomes}
     return groups

@@ -17,6 +17,7 @@ Import it before numpy, torch or ray (``benchmarks/`` is the script's folder, so
   row (evaluation included), record the rows, until the row says it is the last.
 - :func:`read_curve` / :func:`write_curve`: a benchmark's per-evaluation rows as CSV, replaced
   atomically so that a curve on disk always matches the checkpoint saved with it.
+- :func:`write_episodes` / :func:`read_episodes`: one evaluation's episode outcomes as CSV.
 """
 
 from __future__ import annotations
@@ -134,3 +135,43 @@ def write_curve_beside(path: Path, rows: Sequence[Mapping[str, Any]], columns: S
 def write_curve(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
     """Replace the curve at ``path`` with ``rows`` in one step."""
     os.replace(write_curve_beside(path, rows, columns), path)
+
+
+#: The ``EpisodeOutcome`` fields an episodes CSV keeps, one row per evaluated episode.
+EPISODE_COLUMNS = (
+    "success",
+    "collision",
+    "episode_return",
+    "length",
+    "mean_cross_track_error_m",
+    "mean_cross_track_error_near_corners_m",
+)
+
+
+def write_episodes(path: Path, outcomes: Sequence[Any]) -> None:
+    """``outcomes`` (``EpisodeOutcome``) as ``path``, one row each."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS)
+        writer.writeheader()
+        writer.writerows({k: getattr(o, k) for k in EPISODE_COLUMNS} for o in outcomes)
+
+
+def read_episodes(path: Path) -> list[Any]:
+    """The ``EpisodeOutcome`` rows of :func:`write_episodes` (progress not kept: NaN)."""
+    import math
+
+    from auv_ray.envs.episode_metrics import EpisodeOutcome
+
+    flags, ints = {"success", "collision"}, {"length"}
+    with path.open(newline="") as f:
+        return [
+            EpisodeOutcome(
+                progress=math.nan,
+                **{
+                    k: (v == "True" if k in flags else int(v) if k in ints else float(v))
+                    for k, v in row.items()
+                },
+            )
+            for row in csv.DictReader(f)
+        ]

@@ -101,17 +101,6 @@ def _append_row(path: Path, row: dict) -> None:
         writer.writerow(row)
 
 
-#: Per evaluated episode, beside each milestone's row (``<out>/episodes/``).
-EPISODE_COLUMNS = (
-    "success",
-    "collision",
-    "episode_return",
-    "length",
-    "mean_cross_track_error_m",
-    "mean_cross_track_error_near_corners_m",
-)
-
-
 def run_label(algorithm: str, lookahead_mode: str | None) -> str:
     """``ppo``, ``dreamerv3``, ...; ``ppo_tangent`` for a run in look-ahead mode ``tangent``."""
     return algorithm if lookahead_mode is None else f"{algorithm}_{lookahead_mode}"
@@ -134,7 +123,7 @@ def train_contender(seed: int, args) -> None:
     same on other envs (the same env config), ``<label>_on_<env name>`` beside them."""
     import ray
     import torch
-    from learning_common import arm_config
+    from learning_common import arm_config, write_episodes
     from ray.rllib.core import DEFAULT_MODULE_ID
 
     from auv_ray.evaluation.policy import greedy_outcomes
@@ -178,7 +167,7 @@ def train_contender(seed: int, args) -> None:
             for env_id, name in eval_envs.items():
                 outcomes = greedy_outcomes(module, envs[env_id], evaluation_seeds(args.episodes))
                 episodes_csv = args.out / "episodes" / f"{name}_seed{seed}_{milestone}.csv"
-                _write_episodes(episodes_csv, outcomes)
+                write_episodes(episodes_csv, outcomes)
                 row = _evaluation_row(
                     algorithm=label,
                     seed=seed,
@@ -194,14 +183,6 @@ def train_contender(seed: int, args) -> None:
         algo.stop()
     finally:
         ray.shutdown()
-
-
-def _write_episodes(path: Path, outcomes: list) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS)
-        writer.writeheader()
-        writer.writerows({k: getattr(o, k) for k in EPISODE_COLUMNS} for o in outcomes)
 
 
 def dreamer_curves(dreamer_dir: Path) -> dict[int, list[dict]]:

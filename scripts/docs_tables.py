@@ -275,6 +275,15 @@ def _observation_curves(name: str) -> dict[int, list[dict[str, str]]]:
 MILESTONES = (11010, 25010, 49010)
 
 
+def _pooled_at_rank(comparison: list[dict[str, str]], algo: str, rank: int) -> str:
+    """``algo``'s seeds of the comparison pooled at its ``rank``-th milestone (0: ~12 k)."""
+    mine = [r for r in comparison if r["algorithm"] == algo]
+    milestone = sorted({float(r["milestone"]) for r in mine})[rank]
+    return _pooled(
+        [r for r in mine if float(r["milestone"]) == milestone], "successes", "episodes"
+    )[0]
+
+
 def _dreamer_observation_table(name: str) -> str:
     """DreamerV2 on observation ``name`` per seed at its 50-episode evaluations, beside the vector
     DreamerV2 and PPO of the comparison pooled at the same milestone (rows where every seed got
@@ -297,11 +306,7 @@ def _dreamer_observation_table(name: str) -> str:
         ]
         counts = [{"wins": float(r["eval_success_rate"]) * 50, "n": 50} for r in wide]
         pooled = [_pooled(counts, "wins", "n")[0]]
-        for algo in ("dreamerv2", "ppo"):
-            mine = [r for r in comparison if r["algorithm"] == algo]
-            milestone = sorted({float(r["milestone"]) for r in mine})[rank]
-            at = [r for r in mine if float(r["milestone"]) == milestone]
-            pooled.append(_pooled(at, "successes", "episodes")[0])
+        pooled += [_pooled_at_rank(comparison, algo, rank) for algo in ("dreamerv2", "ppo")]
         out.append((f"{steps:,}", *cells, *pooled))
     header = [*(f"{name} seed {s}" for s in sorted(curves)), f"{name}, pooled"]
     header = ["env steps", *header, "vector DreamerV2, pooled (4 seeds)", "PPO, pooled (4 seeds)"]
@@ -332,14 +337,7 @@ def dreamerv3_contender() -> str:
             continue  # not every seed got there yet
         cells = [f"{_success(r)}, {_signed(float(r['return_mean']))}" for r in at]
         pooled = [_pooled(at, "successes", "episodes")[0]]
-        for algo in ("dreamerv2", "ppo"):
-            mine = [r for r in comparison if r["algorithm"] == algo]
-            nearest = sorted({float(r["milestone"]) for r in mine})[rank]
-            pooled.append(
-                _pooled(
-                    [r for r in mine if float(r["milestone"]) == nearest], "successes", "episodes"
-                )[0]
-            )
+        pooled += [_pooled_at_rank(comparison, algo, rank) for algo in ("dreamerv2", "ppo")]
         steps = sorted(int(float(r["env_steps"])) for r in at)
         span = f"{steps[0]:,}" if steps[0] == steps[-1] else f"{steps[0]:,}–{steps[-1]:,}"
         out.append((span, *cells, *pooled))
@@ -364,14 +362,14 @@ def _corner_table(name: str, with_algorithm: bool) -> str:
     same algorithm and env."""
     rows = _rows(RESULTS / "corner_cutting" / f"{name}.csv")
     along = {
-        (r.get("algorithm"), r["env"]): float(r["cte_near_corners_m_mean"])
+        (r["algorithm"], r["env"]): float(r["cte_near_corners_m_mean"])
         for r in rows
         if r["lookahead_mode"] == "path"
     }
     out = []
     for r in rows:
         near = float(r["cte_near_corners_m_mean"])
-        change = f"{100 * (near / along[r.get('algorithm'), r['env']] - 1):+.0f} %"
+        change = f"{100 * (near / along[r['algorithm'], r['env']] - 1):+.0f} %"
         if r["lookahead_mode"] == "path":
             change = "–"
         first = (r["algorithm"], r["seeds"]) if with_algorithm else ()

@@ -11,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import corner_cutting  # noqa: E402
-import sample_efficiency  # noqa: E402
+import learning_common  # noqa: E402
 
 from auv_ray.envs.episode_metrics import EpisodeOutcome  # noqa: E402
 
@@ -29,7 +29,7 @@ def _outcome(cte_m: float, near_m: float, success: bool = True) -> EpisodeOutcom
 
 
 def _write(folder: Path, name: str, outcomes: list[EpisodeOutcome]) -> None:
-    sample_efficiency._write_episodes(folder / name, outcomes)
+    learning_common.write_episodes(folder / name, outcomes)
 
 
 def test_last_milestone_of_every_seed_pooled_per_algorithm_env_and_mode(tmp_path):
