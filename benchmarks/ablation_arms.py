@@ -149,6 +149,20 @@ ARMS = (
         },
     ),
     _probe(
+        "retnorm-entropy1e-2-bf16-kl0.1-cnn32",
+        "retnorm-entropy1e-2-bf16-kl0.1 with image encoder/decoder depth 32 (DreamerV2's DMC "
+        "depth of the paper era) instead of the small model's 16: at 16 the posterior "
+        "reconstructed none of the vessels and 3 % of the path at 49 k env steps",
+        {
+            "return_normalization": True,
+            "actor_entropy": 1e-2,
+            "precision": "bfloat16",
+            "kl_scale": 0.1,
+            "replay_capacity": 200_000,
+            "model_overrides": {"cnn_depth": 32},
+        },
+    ),
+    _probe(
         "retnorm-both",
         "probe + return normalisation + actor_grad both (mix 0.1)",
         {"return_normalization": True, "actor_grad": "both"},

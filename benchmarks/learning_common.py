@@ -92,6 +92,15 @@ def arm_config(plan, seed: int):
     return ppo.build_config(plan, seed=seed)
 
 
+def sampled_env_steps(result: Mapping[str, Any]) -> int:
+    """Env steps sampled so far in an ``algo.train()`` result (DreamerV2 and PPO report them at the
+    top level, RLlib's DreamerV3 under ``env_runners``)."""
+    return int(
+        result.get("num_env_steps_sampled_lifetime")
+        or result["env_runners"]["num_env_steps_sampled_lifetime"]
+    )
+
+
 def train_evaluate_record(
     algo,
     rows: list[dict[str, Any]],

@@ -39,7 +39,7 @@ from pathlib import Path
 import learning_common  # noqa: F401  (first: the process environment)
 import numpy as np
 from ablation_arms import INT_COLUMNS
-from learning_common import evaluation_seeds, read_curve
+from learning_common import evaluation_seeds, read_curve, sampled_env_steps
 
 COLUMNS = (
     "algorithm",
@@ -154,10 +154,7 @@ def train_contender(seed: int, args) -> None:
         previous = 0
         while milestones:
             result = algo.train()
-            env_steps = int(
-                result.get("num_env_steps_sampled_lifetime")
-                or result["env_runners"]["num_env_steps_sampled_lifetime"]
-            )
+            env_steps = sampled_env_steps(result)
             batch = env_steps - previous
             previous = env_steps
             if env_steps + batch / 2 < milestones[0]:
