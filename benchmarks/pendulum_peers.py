@@ -7,13 +7,15 @@ B 16 x L 32, DMC-proprio settings); ``--algo dreamerv3`` is RLlib's own ``Dreame
 Pendulum's own 200-step episodes. Both replay ``--training-ratio`` steps per env step (each its
 ``training_ratio``; DreamerV3 with fragments of B x T / ratio steps, what RLlib 2.60 keeps: see
 ``auv_ray.experiments.dreamerv3``).
-The default 32 is what a CPU pays for DreamerV3 (about 5 s per XS update; RLlib's own 1024 is one
-update per env step); ``dreamer_learning.py``'s record ran DreamerV2 at about 100.
+The default 64 is what a CPU pays for DreamerV3 (about 5 s per XS update, 80 min per seed for 15 k
+env steps; RLlib's own 1024 is one update per env step, 21 h): DreamerV2 learnt Pendulum after
+about 1,600 updates in ``dreamer_learning.py``'s record (ratio ~100), which ratio 64 reaches at
+14 k env steps; at ratio 32 it was at −761 after 15 k (876 updates).
 
 Each algorithm-seed trains in its own process (one CPU) and every ``--eval-every`` env steps runs
 ``--eval-episodes`` greedy episodes with seeds 10,000 + i (``dreamer_learning.EVALUATION_SEED``;
 training envs are seeded from the training seed 0, 1, 2 ...), appending a row to
-``<out>/<label>_seed<k>.csv`` (label ``dreamerv2_ratio32`` ...). A seed is trained in one go
+``<out>/<label>_seed<k>.csv`` (label ``dreamerv2_ratio64`` ...). A seed is trained in one go
 (RLlib's DreamerV3 keeps no replay in its checkpoints); a finished seed is skipped.
 
 ``--summarize`` writes ``summary.csv`` and ``summary.md`` (per label the mean greedy return at each
@@ -312,7 +314,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("results/pendulum_peers"))
     parser.add_argument("--algo", choices=ALGORITHMS, default="dreamerv2")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--training-ratio", type=int, default=32)
+    parser.add_argument("--training-ratio", type=int, default=64)
     parser.add_argument("--env-steps", type=int, default=15_000)
     parser.add_argument("--eval-every", type=int, default=1000, help="env steps per iteration")
     parser.add_argument("--eval-episodes", type=int, default=10)
