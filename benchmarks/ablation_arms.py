@@ -149,17 +149,19 @@ ARMS = (
         },
     ),
     _probe(
-        "retnorm-entropy1e-2-bf16-kl0.1-cnn32",
-        "retnorm-entropy1e-2-bf16-kl0.1 with image encoder/decoder depth 32 (DreamerV2's DMC "
-        "depth of the paper era) instead of the small model's 16: at 16 the posterior "
-        "reconstructed none of the vessels and 3 % of the path at 49 k env steps",
+        "retnorm-entropy1e-2-bf16-kl0.1-cnn32-z32",
+        "retnorm-entropy1e-2-bf16-kl0.1 with the thesis's 32 x 32 latent (instead of 16 x 16) and "
+        "image encoder/decoder depth 32 (DreamerV2's DMC depth of the paper era; the small model "
+        "has 16): at 16 x 16 and 16 the posterior drew the path at 6-9 % and vessels at 4-18 % "
+        "of their colour at their true pixels, and every new pixel of a frame must pass the "
+        "latent (at most 64 bits a step at 16 x 16)",
         {
             "return_normalization": True,
             "actor_entropy": 1e-2,
             "precision": "bfloat16",
             "kl_scale": 0.1,
             "replay_capacity": 200_000,
-            "model_overrides": {"cnn_depth": 32},
+            "model_overrides": {"cnn_depth": 32, "stoch": 32, "classes": 32},
         },
     ),
     _probe(
