@@ -1,4 +1,5 @@
-"""Does a predicted ego image show the path and the obstacles? Per-class recall and precision.
+"""Does a predicted ego image show the path and the obstacles? Per-class recall, precision and
+how much of each class's colour is drawn.
 
 A mean-squared image error cannot tell a world model that sees from one that draws water: the
 path is a 1-px line and an obstacle a few dozen pixels among 4,096, so an empty prediction scores
@@ -13,7 +14,11 @@ well. These metrics count the pixels that matter instead, from the env's exact c
 - recall = found / true, precision = matched / predicted (NaN where the denominator is 0);
 - obstacle pixels are split by obstacle: those of obstacles visible anywhere in the context
   (``seen``) and those of obstacles that enter the view later (``new``), from the env's per-pixel
-  obstacle labels.
+  obstacle labels;
+- *drawn* (when the palette has ``water``): at the true pixels of a class, how far the predicted
+  colour lies from water towards the class colour (its projection on the line from one to the
+  other: 0 water, 1 the class colour), averaged. It tells a model that draws a class faintly or
+  blurred (recall 0, drawn 0.3) from one that does not draw it at all (drawn near 0).
 
 Counts are kept per step, so episodes pool by adding counts (``pooled_rates``) rather than by
 averaging ratios of unequal denominators.
@@ -85,10 +90,11 @@ def class_counts(
 ) -> dict[str, np.ndarray]:
     """Per-step pixel counts ``[T]`` for each class (see the module docstring).
 
-    Keys: ``{class}_true``, ``{class}_found``, ``{class}_pred``, ``{class}_matched`` and, for
-    the obstacle classes when ``labels_T`` (the env's obstacle label maps, 0 = none) is given,
-    ``{class}_seen_true`` / ``_seen_found`` (obstacles visible in the first ``context`` frames)
-    and ``{class}_new_true`` / ``_new_found`` (the others).
+    Keys: ``{class}_true``, ``{class}_found``, ``{class}_pred``, ``{class}_matched``, with a
+    ``water`` colour in the palette ``{class}_drawn`` (the sum of the drawn shares over the true
+    pixels, a float) and, for the obstacle classes when ``labels_T`` (the env's obstacle label
+    maps, 0 = none) is given, ``{class}_seen_true`` / ``_seen_found`` (obstacles visible in the
+    first ``context`` frames) and ``{class}_new_true`` / ``_new_found`` (the others).
     """
     true_images_T, pred_images_T = np.asarray(true_images_T), np.asarray(pred_images_T)
     if true_images_T.shape != pred_images_T.shape:
@@ -106,6 +112,9 @@ def class_counts(
         counts[f"{name}_found"] = found.sum(axis=(1, 2))
         counts[f"{name}_pred"] = pred_mask.sum(axis=(1, 2))
         counts[f"{name}_matched"] = (pred_mask & dilate(true_mask, tolerance_px)).sum(axis=(1, 2))
+        if "water" in palette:
+            share_T_H_W = drawn_share(pred_images_T, palette["water"], palette[name])
+            counts[f"{name}_drawn"] = np.where(true_mask, share_T_H_W, 0.0).sum(axis=(1, 2))
         if seen is not None and name in OBSTACLE_CLASSES:
             for group, member in (("seen", seen), ("new", ~seen)):
                 counts[f"{name}_{group}_true"] = (true_mask & member).sum(axis=(1, 2))
@@ -113,11 +122,23 @@ def class_counts(
     return counts
 
 
+def drawn_share(
+    images_T_H_W_3: np.ndarray, water_rgb: Sequence[int], class_rgb: Sequence[int]
+) -> np.ndarray:
+    """[T, H, W] each pixel's colour projected on the line from water (0) to the class colour
+    (1); not clipped, so a colour beyond the class's reads above 1."""
+    water = np.asarray(water_rgb, dtype=np.float64)
+    towards = np.asarray(class_rgb, dtype=np.float64) - water
+    return (np.asarray(images_T_H_W_3, dtype=np.float64) - water) @ towards / (towards @ towards)
+
+
 def rate_names(counts: Mapping[str, np.ndarray]) -> list[str]:
     """The rate columns ``counts`` supports: ``path_recall``, ``static_obstacle_seen_recall``..."""
     names = []
     for name in CLASSES:
         names += [f"{name}_recall", f"{name}_precision"]
+        if f"{name}_drawn" in counts:
+            names.append(f"{name}_drawn")
         for group in ("seen", "new"):
             if f"{name}_{group}_true" in counts:
                 names.append(f"{name}_{group}_recall")
@@ -137,17 +158,23 @@ def rates(counts: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         stem, kind = name.rsplit("_", 1)
         if kind == "recall":
             out[name] = _ratio(counts[f"{stem}_found"], counts[f"{stem}_true"])
+        elif kind == "drawn":
+            out[name] = _ratio(counts[name], counts[f"{stem}_true"])
         else:
             out[name] = _ratio(counts[f"{stem}_matched"], counts[f"{stem}_pred"])
     return out
 
 
 def pooled_counts(counts_per_episode: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    """Counts added over episodes step by step; a shorter episode adds nothing past its end."""
+    """Counts added over episodes step by step; a shorter episode adds nothing past its end
+    (pixel counts as integers, the drawn sums as floats)."""
     keys = set.intersection(*(set(c) for c in counts_per_episode))
     n_steps = max(len(next(iter(c.values()))) for c in counts_per_episode)
-    pooled = {key: np.zeros(n_steps, dtype=np.int64) for key in sorted(keys)}
+    pooled = {
+        key: np.zeros(n_steps, dtype=np.float64 if key.endswith("_drawn") else np.int64)
+        for key in sorted(keys)
+    }
     for counts in counts_per_episode:
-        for key in pooled:
-            pooled[key][: len(counts[key])] += np.asarray(counts[key], dtype=np.int64)
+        for key, total in pooled.items():
+            total[: len(counts[key])] += np.asarray(counts[key], dtype=total.dtype)
     return pooled

@@ -433,7 +433,7 @@ def _save(fig, path: Path) -> Path:
 def class_summary(
     counts_per_episode: Sequence[dict[str, np.ndarray]], context: int
 ) -> dict[str, np.ndarray]:
-    """Per step: recall and precision per class from counts pooled over episodes, plus
+    """Per step: recall, precision and drawn share per class from counts pooled over episodes, plus
     ``"context"``, the same rates pooled over the context's reconstructions (one value each)."""
     pooled = image_metrics.pooled_counts(counts_per_episode)
     summary: dict[str, np.ndarray] = {"step": np.arange(len(next(iter(pooled.values()))))}
@@ -447,7 +447,7 @@ def class_summary(
 
 
 def write_class_csv(classes: dict, context: int, path: Path) -> Path:
-    """One row per step: ``step, phase`` and every recall and precision column."""
+    """One row per step: ``step, phase`` and every recall, precision and drawn column."""
     names = [k for k in classes if k not in ("step", "context", "true_pixels")]
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -459,7 +459,7 @@ def write_class_csv(classes: dict, context: int, path: Path) -> Path:
 
 
 def plot_class_summary(classes: dict, context: int, path: Path) -> Path:
-    """Recall (solid) and precision (dotted) per class against step."""
+    """Recall (solid), precision (dotted) and drawn share (grey) per class against step."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -472,9 +472,13 @@ def plot_class_summary(classes: dict, context: int, path: Path) -> Path:
             (f"{name}_seen_recall", "--", "recall, obstacles seen in the context"),
             (f"{name}_new_recall", "-.", "recall, obstacles entering later"),
             (f"{name}_precision", ":", "precision"),
+            (f"{name}_drawn", "-", "drawn share of the colour at true pixels"),
         ):
             if column in classes and np.isfinite(classes[column]).any():
-                ax.plot(classes["step"], classes[column], linestyle=style, label=label)
+                colour = "0.55" if column.endswith("_drawn") else None
+                ax.plot(
+                    classes["step"], classes[column], linestyle=style, color=colour, label=label
+                )
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(name.replace("_", " "), fontsize=9)
         ax.set_xlabel("step")
@@ -541,7 +545,8 @@ def summary_markdown(
         f"(reconstructed by the posterior), horizon {n_steps - context} imagined steps (the prior "
         "driven by the actions really taken). Rates pool the pixel counts of all episodes; a true "
         f"pixel is found when the prediction has its class within "
-        f"{image_metrics.DEFAULT_TOLERANCE_PX} px.",
+        f"{image_metrics.DEFAULT_TOLERANCE_PX} px; *drawn* is how far the predicted colour at "
+        "the true pixels lies from water towards the class's colour (0 water, 1 the colour).",
         "",
         *summary_table(summary, context, classes),
         "",

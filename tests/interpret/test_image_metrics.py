@@ -168,3 +168,31 @@ def test_rangefinder_errors_and_their_nothing_there_yardstick():
     np.testing.assert_allclose(errors["range_mse_empty"], 0.25 / 9)
     np.testing.assert_allclose(errors["range_mse_hold"][3:], 0.0)
     assert np.isnan(errors["image_mse"]).all()
+
+
+def test_drawn_is_one_for_the_truth_zero_for_water_and_the_blend_in_between():
+    truth = _frames_with_everything(2)
+    water = np.empty_like(truth)
+    water[:] = WATER_RGB
+    blend = truth.astype(np.float64)
+    blend = (0.25 * blend + 0.75 * np.asarray(WATER_RGB, dtype=np.float64)).astype(np.float64)
+    for prediction, expected in ((truth, 1.0), (water, 0.0), (blend, 0.25)):
+        rates = image_metrics.rates(image_metrics.class_counts(truth, prediction, PALETTE))
+        for name in image_metrics.CLASSES:
+            np.testing.assert_allclose(rates[f"{name}_drawn"], expected, atol=1e-9)
+    # a faint quarter-strength drawing is still recall 0: it is nearer water than the class
+    faint = image_metrics.rates(image_metrics.class_counts(truth, blend, PALETTE))
+    np.testing.assert_array_equal(faint["path_recall"], 0.0)
+
+
+def test_drawn_pools_as_a_pixel_weighted_mean():
+    truth = _frames_with_everything(1)
+    water = np.empty_like(truth)
+    water[:] = WATER_RGB
+    counts = [
+        image_metrics.class_counts(truth, truth, PALETTE),  # drawn 1 on every true pixel
+        image_metrics.class_counts(truth[:, :32], water[:, :32], PALETTE),  # fewer true pixels
+    ]
+    pooled = image_metrics.rates(image_metrics.pooled_counts(counts))
+    n_full, n_half = counts[0]["path_true"][0], counts[1]["path_true"][0]
+    assert pooled["path_drawn"][0] == pytest.approx(n_full / (n_full + n_half))
