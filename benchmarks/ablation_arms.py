@@ -152,9 +152,9 @@ ARMS = (
         "retnorm-entropy1e-2-bf16-kl0.1-cnn32-z32",
         "retnorm-entropy1e-2-bf16-kl0.1 with the thesis's 32 x 32 latent (instead of 16 x 16) and "
         "image encoder/decoder depth 32 (DreamerV2's DMC depth of the paper era; the small model "
-        "has 16): at 16 x 16 and 16 the posterior drew the path at 6-9 % and vessels at 4-18 % "
-        "of their colour at their true pixels, and every new pixel of a frame must pass the "
-        "latent (at most 64 bits a step at 16 x 16)",
+        "has 16): at 16 x 16 and 16 the posterior drew 9 % of the path's colour and 7 % of the "
+        "vessels' at their true pixels after 49 k env steps, and what is new in a frame reaches "
+        "the decoder only through the latent (at most 64 bits a step at 16 x 16)",
         {
             "return_normalization": True,
             "actor_entropy": 1e-2,
