@@ -285,6 +285,7 @@ def _plot(found: dict, png: Path) -> None:
     import matplotlib.pyplot as plt
 
     colours = {"dreamerv2": "tab:red", "dreamerv3": "tab:green"}
+    styles = ("o-", "s--", "^:", "D-.")
     fig, ax = plt.subplots(figsize=(8, 4))
     for name, by_seed in sorted(found.items()):
         colour = colours.get(name.split("_")[0], "k")
@@ -292,13 +293,17 @@ def _plot(found: dict, png: Path) -> None:
             ax.plot(
                 [r["env_steps"] for r in records],
                 [r["eval_return_mean"] for r in records],
-                "o-",
+                styles[seed % len(styles)],
                 color=colour,
-                alpha=0.5,
+                alpha=0.45,
                 ms=3,
                 lw=1,
                 label=f"{name} seed {seed}",
             )
+        steps = [[r["env_steps"] for r in records] for records in by_seed.values()]
+        if len(by_seed) > 1 and all(s == steps[0] for s in steps):  # evaluated at the same steps
+            mean = np.mean([[r["eval_return_mean"] for r in rs] for rs in by_seed.values()], axis=0)
+            ax.plot(steps[0], mean, "-", color=colour, lw=2.5, label=f"{name}, mean of the seeds")
     ax.axhline(TARGET_RETURN, color="k", ls="--", lw=1, label=f"{TARGET_RETURN:g}")
     ax.set_xlabel("env steps")
     ax.set_ylabel("greedy return, held-out episodes")
