@@ -79,6 +79,15 @@ def _probe(name: str, what: str, training=None, episodes=None, drop=()) -> Arm:
     return Arm(name, what, t, e)
 
 
+#: The training changes of the image arm ``retnorm-entropy1e-2-bf16-kl0.1`` (over the probe's),
+#: which the larger image arm builds on.
+KL01_IMAGE_TRAINING = {
+    "return_normalization": True,
+    "actor_entropy": 1e-2,
+    "precision": "bfloat16",
+    "kl_scale": 0.1,
+    "replay_capacity": 200_000,  # 2.5 GB of image rows, not the default 12.3 GB
+}
 #: In order of importance: the first seven name which of the probe's changes matter.
 ARMS = (
     Arm("current", "the shipped settings that idled"),
@@ -140,13 +149,7 @@ ARMS = (
         "retnorm-entropy1e-2-bf16 with KL scale 0.1 (official Atari) instead of 1.0 (DMC): a "
         "small, low-contrast obstacle is worth a few nats of reconstruction, about what encoding "
         "it costs at scale 1.0",
-        {
-            "return_normalization": True,
-            "actor_entropy": 1e-2,
-            "precision": "bfloat16",
-            "kl_scale": 0.1,
-            "replay_capacity": 200_000,  # 2.5 GB of image rows, not the default 12.3 GB
-        },
+        KL01_IMAGE_TRAINING,
     ),
     _probe(
         "retnorm-entropy1e-2-bf16-kl0.1-cnn32-z32",
@@ -155,14 +158,7 @@ ARMS = (
         "has 16): at 16 x 16 and 16 the posterior drew 9 % of the path's colour and 7 % of the "
         "vessels' at their true pixels after 49 k env steps, and what is new in a frame reaches "
         "the decoder only through the latent (at most 64 bits a step at 16 x 16)",
-        {
-            "return_normalization": True,
-            "actor_entropy": 1e-2,
-            "precision": "bfloat16",
-            "kl_scale": 0.1,
-            "replay_capacity": 200_000,
-            "model_overrides": {"cnn_depth": 32, "stoch": 32, "classes": 32},
-        },
+        {**KL01_IMAGE_TRAINING, "model_overrides": {"cnn_depth": 32, "stoch": 32, "classes": 32}},
     ),
     _probe(
         "retnorm-both",

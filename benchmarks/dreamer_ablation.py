@@ -38,15 +38,14 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import learning_common  # noqa: F401  (first: the process environment)
 from ablation_arms import ARMS, ARMS_BY_NAME, TASKS
 from ablation_report import summarize
 from ablation_runner import prefill_statistics, run_arm, widen_last_evaluation
+from learning_common import run_logged_children
 
 
 # ---------------------------------------------------------------------- driver
@@ -55,9 +54,8 @@ def _finished(folder: Path, env_steps: int) -> bool:
     return final.exists() and json.loads(final.read_text())["env_steps"] >= env_steps
 
 
-def _launch(arm: str, seed: int, args) -> int:
-    log = args.out / arm / f"seed{seed}" / "log.txt"
-    log.parent.mkdir(parents=True, exist_ok=True)
+def _job(arm: str, seed: int, args) -> tuple[list[str], Path, str]:
+    """One arm-seed's child command, its log (a resumed or widened run adds to it), its name."""
     cmd = [
         sys.executable,
         __file__,
@@ -80,10 +78,7 @@ def _launch(arm: str, seed: int, args) -> int:
         *map(str, args.wide_eval_at),
         *(["--widen-last"] if args.widen_last else []),
     ]
-    with log.open("a") as f:  # a resumed or widened run adds to the log
-        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
-    print(f"{arm} seed {seed}: exit {code} ({log})", flush=True)
-    return code
+    return cmd, args.out / arm / f"seed{seed}" / "log.txt", f"{arm} seed {seed}"
 
 
 def main() -> None:
@@ -141,8 +136,7 @@ def main() -> None:
             f"{len(existing)} arm-seeds already finished under {args.out}; "
             "pass --resume to skip them"
         )
-    with ThreadPoolExecutor(max_workers=max(1, args.parallel)) as pool:
-        codes = list(pool.map(lambda job: _launch(job[0], job[1], args), jobs))
+    codes = run_logged_children([_job(arm, seed, args) for arm, seed in jobs], args.parallel)
     failed = [job for job, code in zip(jobs, codes, strict=True) if code]
     if failed:
         raise SystemExit(f"failed arm-seeds: {failed}")

@@ -18,6 +18,7 @@ Import it before numpy, torch or ray (``benchmarks/`` is the script's folder, so
 - :func:`read_curve` / :func:`write_curve`: a benchmark's per-evaluation rows as CSV, replaced
   atomically so that a curve on disk always matches the checkpoint saved with it.
 - :func:`write_episodes` / :func:`read_episodes`: one evaluation's episode outcomes as CSV.
+- :func:`run_logged_children`: child processes side by side, each writing to its own log.
 """
 
 from __future__ import annotations
@@ -99,6 +100,27 @@ def sampled_env_steps(result: Mapping[str, Any]) -> int:
         result.get("num_env_steps_sampled_lifetime")
         or result["env_runners"]["num_env_steps_sampled_lifetime"]
     )
+
+
+def run_logged_children(
+    jobs: Sequence[tuple[Sequence[str], Path, str]], parallel: int
+) -> list[int]:
+    """Run each ``(command, log file, name)`` as a child process, ``parallel`` at a time, its
+    output appended to its log; print ``name: exit <code> (<log>)`` as each ends; the exit codes
+    in the order of ``jobs``."""
+    import subprocess
+    from concurrent.futures import ThreadPoolExecutor
+
+    def run(job: tuple[Sequence[str], Path, str]) -> int:
+        command, log, name = job
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with log.open("a") as f:  # a resumed run adds to its log
+            code = subprocess.call(list(command), stdout=f, stderr=subprocess.STDOUT)
+        print(f"{name}: exit {code} ({log})", flush=True)
+        return code
+
+    with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
+        return list(pool.map(run, jobs))
 
 
 def train_evaluate_record(

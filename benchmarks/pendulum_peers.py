@@ -36,10 +36,8 @@ import json
 import logging
 import math
 import re
-import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import learning_common  # noqa: F401  (first: the process environment, before numpy)
@@ -48,7 +46,15 @@ import learning_common  # noqa: F401  (first: the process environment, before nu
 import numpy as np
 from dreamer_learning import EVALUATION_SEED
 from dreamer_learning import TASKS as LEARNING_TASKS
-from learning_common import arm_config, arm_plan, read_curve, sampled_env_steps, write_curve
+from learning_common import (
+    arm_config,
+    arm_plan,
+    read_curve,
+    run_logged_children,
+    sampled_env_steps,
+    train_evaluate_record,
+    write_curve,
+)
 
 ENV_ID = "Pendulum-v1"
 PENDULUM = LEARNING_TASKS["pendulum"]
@@ -141,20 +147,24 @@ def train_seed(seed: int, args) -> None:
     try:
         algo = arm_config(plan, seed).build_algo()
         start = time.time()
-        while not rows or rows[-1]["env_steps"] < args.env_steps:
-            result = algo.train()
+
+        def make_row(result: dict) -> dict:
             returns, _ = greedy_episodes(algo.get_module(DEFAULT_MODULE_ID), eval_env, seeds)
-            rows.append(
-                {
-                    "env_steps": sampled_env_steps(result),
-                    "wall_s": round(time.time() - start, 1),
-                    "updates": _updates(result),
-                    "eval_episodes": len(returns),
-                    "eval_return_mean": float(np.mean(returns)),
-                }
-            )
+            return {
+                "env_steps": sampled_env_steps(result),
+                "wall_s": round(time.time() - start, 1),
+                "updates": _updates(result),
+                "eval_episodes": len(returns),
+                "eval_return_mean": float(np.mean(returns)),
+            }
+
+        def record(rows: list[dict]) -> None:
             write_curve(path, rows, COLUMNS)
             print(json.dumps({"curve": path.name, **rows[-1]}), flush=True)
+
+        train_evaluate_record(
+            algo, rows, make_row, record, lambda row: row["env_steps"] >= args.env_steps
+        )
         algo.stop()
     finally:
         ray.shutdown()
@@ -168,26 +178,24 @@ def _updates(result: dict) -> int:
 def _train_all(args) -> None:
     """One child process per seed, ``--parallel`` at a time, each logging to its curve's .log."""
     args.out.mkdir(parents=True, exist_ok=True)
-
-    def run(seed: int) -> int:
-        log = curve_path(args.out, args.algo, args.training_ratio, seed).with_suffix(".log")
-        cmd = [
-            sys.executable,
-            __file__,
-            "--child",
-            str(seed),
-            *("--out", str(args.out), "--algo", args.algo),
-            *("--training-ratio", str(args.training_ratio), "--env-steps", str(args.env_steps)),
-            *("--eval-every", str(args.eval_every), "--eval-episodes", str(args.eval_episodes)),
-        ]
-        with log.open("a") as f:
-            code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
-        print(f"{args.algo} seed {seed}: exit {code} ({log})", flush=True)
-        return code
-
-    with ThreadPoolExecutor(max_workers=args.parallel) as pool:
-        codes = list(pool.map(run, args.seeds))
-    if any(codes):
+    jobs = [
+        (
+            [
+                sys.executable,
+                __file__,
+                "--child",
+                str(seed),
+                *("--out", str(args.out), "--algo", args.algo),
+                *("--training-ratio", str(args.training_ratio)),
+                *("--env-steps", str(args.env_steps), "--eval-every", str(args.eval_every)),
+                *("--eval-episodes", str(args.eval_episodes)),
+            ],
+            curve_path(args.out, args.algo, args.training_ratio, seed).with_suffix(".log"),
+            f"{args.algo} seed {seed}",
+        )
+        for seed in args.seeds
+    ]
+    if any(run_logged_children(jobs, args.parallel)):
         raise SystemExit(1)
 
 
