@@ -216,6 +216,29 @@ def pendulum() -> str:
     return _table(header, [("Pendulum-v1 (update every 5 steps)", *cells)])
 
 
+#: How ``benchmarks/pendulum_peers.py``'s labels read in a table.
+PENDULUM_PEERS = {"dreamerv2": "DreamerV2 (ours, small)", "dreamerv3": "RLlib DreamerV3 (XS)"}
+
+
+def pendulum_peers() -> str:
+    """``benchmarks/pendulum_peers.py --summarize``: greedy return per seed and mean, both peers."""
+    rows = _rows(RESULTS / "pendulum_peers" / "summary.csv")
+    milestones = [int(key.split("_")[1]) for key in rows[0] if key.startswith("return_")]
+    out = []
+    for r in rows:
+        algorithm, ratio = r["label"].rsplit("_ratio", 1)
+        name = f"{PENDULUM_PEERS[algorithm]}, ratio {ratio}"
+        mean = r["seed"] == "mean"
+        passed = r["first_above_target"]
+        cells = [_signed(float(r[f"return_{m}"])) for m in milestones]
+        cells.append(f"{float(passed):,.0f}" if passed else "not yet")
+        if mean:
+            cells = [f"**{c}**" for c in cells]
+        out.append((name, "**mean**" if mean else r["seed"], *cells, f"{float(r['wall_min']):.0f}"))
+    header = ["algorithm", "seed", *(f"return at {m:,}" for m in milestones)]
+    return _table([*header, "first above −400 [env steps]", "wall [min]"], out)
+
+
 def _comparison() -> list[dict[str, str]]:
     return _rows(RESULTS / "dreamer_vs_ppo_moving_obstacles" / "comparison.csv")
 
@@ -820,6 +843,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "path-following-seeds": path_following_seeds,
     "path-following-quick": path_following_quick,
     "pendulum": pendulum,
+    "pendulum-peers": pendulum_peers,
     "dreamer-vs-ppo": dreamer_vs_ppo,
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
     "dreamer-image": dreamer_image,
