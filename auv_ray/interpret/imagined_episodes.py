@@ -61,13 +61,16 @@ def load_world_model(module_path: Path):
 @dataclass
 class EpisodeWindow:
     """The real steps of one episode window: observations [T, ...] (a dict, or a flat vector
-    [T, D]), the actions taken [T, A] and, for image observations, the env's obstacle label maps
+    [T, D]), the actions taken [T, A], the rewards that followed them [T] and whether the window
+    ends the episode by termination, and, for image observations, the env's obstacle label maps
     and nothing-there frames of the same steps."""
 
     obs: dict[str, np.ndarray] | np.ndarray
     actions: np.ndarray
     labels: np.ndarray | None = None
     empty_images: np.ndarray | None = None
+    rewards: np.ndarray | None = None
+    terminated: bool = False
 
 
 class _ImageExtras:
@@ -94,22 +97,38 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
 
     from auv_ray.evaluation.policy import batch_of_one
 
-    obs, _ = env.reset(seed=seed)
-    extras = _ImageExtras(env) if isinstance(obs, dict) and "image" in obs else None
     state = model.initial_state(1)
     is_first = torch.ones(1)
-    observations, actions, labels, empty_images = [], [], [], []
-    for _ in range(n_steps):
-        observations.append(obs)
-        if extras is not None:
-            label_map, empty = extras()
-            labels.append(label_map)
-            empty_images.append(empty)
+
+    def next_action(obs, info) -> np.ndarray:
+        nonlocal state, is_first
         action, state = model.act(batch_of_one(obs), state, is_first, explore=False)
         is_first = torch.zeros(1)
-        action_np = action[0].numpy()
+        return action[0].numpy()
+
+    return record_window(env, next_action, seed, n_steps)
+
+
+def record_window(env, next_action, seed: int, n_steps: int, extras: bool = True) -> EpisodeWindow:
+    """Up to ``n_steps`` observations of ``env`` reset with ``seed``, acting with
+    ``next_action(obs, info) -> action`` (``info`` of the reset or the last step); with
+    ``extras`` (and an image observation) the obstacle label maps and nothing-there frames too."""
+    obs, info = env.reset(seed=seed)
+    image_extras = (
+        _ImageExtras(env) if extras and isinstance(obs, dict) and "image" in obs else None
+    )
+    observations, actions, rewards, labels, empty_images = [], [], [], [], []
+    terminated = False
+    for _ in range(n_steps):
+        observations.append(obs)
+        if image_extras is not None:
+            label_map, empty = image_extras()
+            labels.append(label_map)
+            empty_images.append(empty)
+        action_np = np.asarray(next_action(obs, info))
         actions.append(action_np)
-        obs, _, terminated, truncated, _ = env.step(action_np)
+        obs, reward, terminated, truncated, info = env.step(action_np)
+        rewards.append(reward)
         if terminated or truncated:
             break
     stacked: dict[str, np.ndarray] | np.ndarray
@@ -122,6 +141,8 @@ def run_episode(env, model, seed: int, n_steps: int) -> EpisodeWindow:
         actions=np.stack(actions),
         labels=np.stack(labels) if labels else None,
         empty_images=np.stack(empty_images) if empty_images else None,
+        rewards=np.asarray(rewards, dtype=np.float32),
+        terminated=bool(terminated),
     )
 
 

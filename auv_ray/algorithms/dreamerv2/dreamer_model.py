@@ -52,6 +52,7 @@ once for all its readers. Acting (:meth:`act`) always runs in float32.
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -100,6 +101,16 @@ def check_loss_scales(loss_config: DreamerV2LossConfig, obs_keys) -> None:
     bad = set(loss_config.loss_scales) - allowed
     if bad:
         raise ValueError(f"unknown loss_scales {sorted(bad)}; allowed: {sorted(allowed)}")
+
+
+class _LossInputs(NamedTuple):
+    """A validated ``[B, L]`` training batch, as floats (actions as vectors)."""
+
+    rewards_B_L: torch.Tensor
+    obs: dict[str, torch.Tensor]
+    prev_actions_B_L: torch.Tensor
+    is_first_B_L: torch.Tensor
+    is_terminated_B_L: torch.Tensor
 
 
 class DreamerV2Model(nn.Module):
@@ -302,6 +313,31 @@ class DreamerV2Model(nn.Module):
         Returns ``(losses, metrics)``: losses ``{"world_model", "actor", "critic"}`` scalars,
         metrics detached scalars.
         """
+        cfg, inputs = self._loss_inputs(batch, loss_config)
+        with torch.autocast(
+            inputs.rewards_B_L.device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"
+        ):
+            return self._losses(*inputs, cfg)
+
+    def world_model_loss(
+        self, batch: dict, loss_config: DreamerV2LossConfig | dict
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The world-model loss alone for a ``[B, L]`` batch, and its detached metrics: the
+        ``world_model`` loss of :meth:`compute_losses` without imagining for the actor and
+        critic (for training or probing the representation by itself)."""
+        cfg, inputs = self._loss_inputs(batch, loss_config)
+        with torch.autocast(
+            inputs.rewards_B_L.device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"
+        ):
+            wm_loss, _, metrics = self._world_model_losses(
+                *inputs, cfg, self.generator(inputs.rewards_B_L.device)
+            )
+        return wm_loss, {key: value.detach() for key, value in metrics.items()}
+
+    def _loss_inputs(
+        self, batch: dict, loss_config: DreamerV2LossConfig | dict
+    ) -> tuple[DreamerV2LossConfig, _LossInputs]:
+        """The checked config and the validated float inputs of a ``[B, L]`` batch."""
         cfg = DreamerV2LossConfig.from_mapping(loss_config)
         check_loss_scales(cfg, self.obs_shapes)
         obs = self._obs_dict(batch["obs"])
@@ -317,26 +353,48 @@ class DreamerV2Model(nn.Module):
                     f"{tuple(value.shape)}"
                 )
         prev_actions_B_L = self._action_vector(batch["prev_actions"])
-        device = rewards_B_L.device
-        with torch.autocast(device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"):
-            return self._losses(
-                obs, prev_actions_B_L, rewards_B_L, is_first_B_L, is_terminated_B_L, cfg
-            )
+        return cfg, _LossInputs(rewards_B_L, obs, prev_actions_B_L, is_first_B_L, is_terminated_B_L)
 
     def _losses(
         self,
+        rewards_B_L: torch.Tensor,
         obs: dict[str, torch.Tensor],
         prev_actions_B_L: torch.Tensor,
-        rewards_B_L: torch.Tensor,
         is_first_B_L: torch.Tensor,
         is_terminated_B_L: torch.Tensor,
         cfg: DreamerV2LossConfig,
     ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
         """:meth:`compute_losses` on validated float inputs (inside the precision context)."""
         generator = self.generator(rewards_B_L.device)
-        scales = cfg.loss_scales
+        wm_loss, post, metrics = self._world_model_losses(
+            rewards_B_L, obs, prev_actions_B_L, is_first_B_L, is_terminated_B_L, cfg, generator
+        )
 
-        # World model (paper eq. 2 / official WorldModel.loss).
+        # Behaviour learning in imagination (official ActorCritic.train).
+        start = {
+            "h": post["h"].detach().flatten(0, 1),
+            "z": post["z_flat"].detach().flatten(0, 1),
+        }
+        actor_loss, critic_loss, behaviour_metrics = self._behaviour_losses(
+            start, is_terminated_B_L.flatten(), cfg, generator
+        )
+        metrics.update(behaviour_metrics)
+        losses = {"world_model": wm_loss, "actor": actor_loss, "critic": critic_loss}
+        return losses, {key: value.detach() for key, value in metrics.items()}
+
+    def _world_model_losses(
+        self,
+        rewards_B_L: torch.Tensor,
+        obs: dict[str, torch.Tensor],
+        prev_actions_B_L: torch.Tensor,
+        is_first_B_L: torch.Tensor,
+        is_terminated_B_L: torch.Tensor,
+        cfg: DreamerV2LossConfig,
+        generator: torch.Generator,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+        """The world-model loss (paper eq. 2 / official ``WorldModel.loss``), the posterior it
+        observed and its metrics."""
+        scales = cfg.loss_scales
         wm = self.world_model
         inputs = wm.preprocess(obs, prev_actions_B_L, is_first_B_L)
         post = wm.observe_inputs(inputs, prev_actions_B_L, is_first_B_L, generator=generator)
@@ -377,18 +435,7 @@ class DreamerV2Model(nn.Module):
                 **{f"wm/loss_{key}": value for key, value in recon.items()},
             }
         )
-
-        # Behaviour learning in imagination (official ActorCritic.train).
-        start = {
-            "h": post["h"].detach().flatten(0, 1),
-            "z": post["z_flat"].detach().flatten(0, 1),
-        }
-        actor_loss, critic_loss, behaviour_metrics = self._behaviour_losses(
-            start, is_terminated_B_L.flatten(), cfg, generator
-        )
-        metrics.update(behaviour_metrics)
-        losses = {"world_model": wm_loss, "actor": actor_loss, "critic": critic_loss}
-        return losses, {key: value.detach() for key, value in metrics.items()}
+        return wm_loss, post, metrics
 
     def _behaviour_losses(
         self,

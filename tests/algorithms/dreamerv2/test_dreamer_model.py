@@ -159,6 +159,22 @@ def test_world_model_loss_decreases_on_a_fixed_batch():
     assert float(wm_loss().detach()) < 0.85 * first
 
 
+@pytest.mark.parametrize("precision", ["float32", "bfloat16"])
+def test_world_model_loss_alone_equals_the_world_model_part_of_all_losses(precision):
+    model = make_model(IMAGE_DENSE_SPACE, BOX_ACTIONS)
+    batch = random_batch(IMAGE_DENSE_SPACE, BOX_ACTIONS, 2, 5)
+    config = {**HYPER, "precision": precision, "kl_scale": 0.3}
+    rng = model.get_rng_state()
+    losses, metrics = model.compute_losses(batch, config)
+    model.set_rng_state(rng)
+    alone, alone_metrics = model.world_model_loss(batch, config)
+    assert torch.equal(alone, losses["world_model"])
+    assert alone_metrics.keys() == {k for k in metrics if k.startswith("wm/")}
+    assert not any(value.requires_grad for value in alone_metrics.values())
+    alone.backward()
+    assert all(p.grad is None for p in [*model.actor.parameters(), *model.critic.parameters()])
+
+
 def test_same_seed_same_losses_and_other_seed_differs():
     batch = random_batch(VECTOR_SPACE, BOX_ACTIONS, 2, 4)
     a = make_model().compute_losses(batch, HYPER)[1]
