@@ -161,6 +161,18 @@ ARMS = (
         {**KL01_IMAGE_TRAINING, "model_overrides": {"cnn_depth": 32, "stoch": 32, "classes": 32}},
     ),
     _probe(
+        "retnorm-entropy1e-2-bf16-kl0.1-cnn32",
+        "retnorm-entropy1e-2-bf16-kl0.1 with image encoder/decoder depth 32 and the small model's "
+        "16 x 16 latent: the depth of the arm above without its latent",
+        {**KL01_IMAGE_TRAINING, "model_overrides": {"cnn_depth": 32}},
+    ),
+    _probe(
+        "retnorm-entropy1e-2-bf16-kl0.1-z32",
+        "retnorm-entropy1e-2-bf16-kl0.1 with the thesis's 32 x 32 latent and the small model's "
+        "image depth 16: the latent of the arm above without its 1.5x dearer encoder and decoder",
+        {**KL01_IMAGE_TRAINING, "model_overrides": {"stoch": 32, "classes": 32}},
+    ),
+    _probe(
         "retnorm-both",
         "probe + return normalisation + actor_grad both (mix 0.1)",
         {"return_normalization": True, "actor_grad": "both"},

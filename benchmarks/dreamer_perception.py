@@ -24,7 +24,8 @@ pixel counts pooled over the windows): per class (path, static obstacle, vessel)
 precision and drawn share of the posterior over the context, recall of the path and of the
 obstacles seen in the context at +5 imagined steps, and the image error at the context and at
 +5 beside the nothing-there frame and, at +5, holding the last context frame. ``--summarize`` writes
-``summary.csv`` / ``summary.md`` (each arm-seed's last row)::
+``summary.csv`` / ``summary.md`` (each arm-seed's last row, seconds per update averaged over the
+run) and ``curves.png``::
 
     python benchmarks/dreamer_perception.py --out results/perception \\
         --arms retnorm-entropy1e-2-bf16 retnorm-entropy1e-2-bf16-kl0.1 --updates 1500
@@ -298,8 +299,10 @@ def summarize(args) -> None:
     rows = []
     for path in found:
         arm, seed = path.stem.rsplit("_seed", 1)
-        last = read_curve(path)[-1]
-        rows.append({"arm": arm, "seed": seed, **{k: last[k] for k in COLUMNS}})
+        curve = read_curve(path)
+        row = {"arm": arm, "seed": seed, **{k: curve[-1][k] for k in COLUMNS}}
+        row["s_per_update"] = np.mean([float(r["s_per_update"]) for r in curve])
+        rows.append(row)
     results = args.results_dir or args.out
     results.mkdir(parents=True, exist_ok=True)
     with (results / "summary.csv").open("w", newline="") as handle:
@@ -309,7 +312,7 @@ def summarize(args) -> None:
     for path in found:
         (results / path.name).write_text(path.read_text())
     lines = [
-        "| arm | seed | updates | s / update | posterior recall: path / static / vessel | "
+        "| arm | seed | updates | s / update (mean) | posterior recall: path / static / vessel | "
         f"drawn: path / static / vessel | +{AHEAD} recall: path / seen static / seen vessel | "
         f"image MSE +{AHEAD}: model / hold / nothing there |",
         "|---|---|---|---|---|---|---|---|",
@@ -332,7 +335,40 @@ def summarize(args) -> None:
             + f" | {mse} |"
         )
     (results / "summary.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {results / 'summary.md'}")
+    _plot({path.stem: read_curve(path) for path in found}, results / "curves.png")
+    print(f"wrote {results / 'summary.md'} and curves.png")
+
+
+def _plot(curves: dict[str, list[dict]], png: Path) -> None:
+    """Per class, the posterior's recall and drawn share against updates, a line per curve."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(CLASSES), figsize=(11, 5.5), sharex=True, sharey="row")
+    for index, (name, rows) in enumerate(sorted(curves.items())):
+        updates = [float(r["updates"]) for r in rows]
+        for column, cls in enumerate(CLASSES):
+            for row, rate in enumerate(("recall", "drawn")):
+                axes[row, column].plot(
+                    updates,
+                    [float(r[f"post_{cls}_{rate}"]) for r in rows],
+                    "o-",
+                    color=f"C{index}",
+                    ms=3,
+                    label=name,
+                )
+    for column, cls in enumerate(CLASSES):
+        axes[0, column].set_title(cls.replace("_", " "))
+        axes[1, column].set_xlabel("world-model updates")
+    axes[0, 0].set_ylabel("posterior recall")
+    axes[1, 0].set_ylabel("posterior drawn share")
+    axes[0, -1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle("What the image world model draws of the held-out context frames")
+    fig.tight_layout()
+    fig.savefig(png, dpi=90, bbox_inches="tight")
+    plt.close(fig)
 
 
 def main() -> None:

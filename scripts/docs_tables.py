@@ -239,6 +239,19 @@ def pendulum_peers() -> str:
     return _table([*header, "first above −400 [env steps]", "wall [min]"], out)
 
 
+def dreamer_perception() -> str:
+    """``benchmarks/dreamer_perception.py --summarize``: each arm's world model at its last row."""
+    rows = _markdown_table(RESULTS / "dreamer_perception" / "summary.md", "arm", "seed")
+    return _table(rows[0].keys(), (r.values() for r in rows))
+
+
+def image_latent32() -> str:
+    """``benchmarks/compare_curves.py`` on the two image arms: pooled success per group and step."""
+    path = RESULTS / "image_latent32" / "comparison.md"
+    rows = _markdown_table(path, "group", "env steps", "seeds")
+    return _table(rows[0].keys(), (r.values() for r in rows))
+
+
 def _comparison() -> list[dict[str, str]]:
     return _rows(RESULTS / "dreamer_vs_ppo_moving_obstacles" / "comparison.csv")
 
@@ -844,6 +857,8 @@ TABLES: dict[str, Callable[[], str]] = {
     "path-following-quick": path_following_quick,
     "pendulum": pendulum,
     "pendulum-peers": pendulum_peers,
+    "dreamer-perception": dreamer_perception,
+    "image-latent32": image_latent32,
     "dreamer-vs-ppo": dreamer_vs_ppo,
     "dreamer-vs-ppo-pooled": dreamer_vs_ppo_pooled,
     "dreamer-image": dreamer_image,
