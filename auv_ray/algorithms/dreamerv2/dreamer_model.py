@@ -113,6 +113,11 @@ class _LossInputs(NamedTuple):
     is_terminated_B_L: torch.Tensor
 
 
+def _precision(cfg: DreamerV2LossConfig, device: torch.device) -> torch.autocast:
+    """The losses' precision context: bfloat16 matrix products under autocast, or float32."""
+    return torch.autocast(device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16")
+
+
 class DreamerV2Model(nn.Module):
     """World model, actor, critic and slow critic of DreamerV2.
 
@@ -314,10 +319,8 @@ class DreamerV2Model(nn.Module):
         metrics detached scalars.
         """
         cfg, inputs = self._loss_inputs(batch, loss_config)
-        with torch.autocast(
-            inputs.rewards_B_L.device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"
-        ):
-            return self._losses(*inputs, cfg)
+        with _precision(cfg, inputs.rewards_B_L.device):
+            return self._losses(inputs, cfg)
 
     def world_model_loss(
         self, batch: dict, loss_config: DreamerV2LossConfig | dict
@@ -326,12 +329,9 @@ class DreamerV2Model(nn.Module):
         ``world_model`` loss of :meth:`compute_losses` without imagining for the actor and
         critic (for training or probing the representation by itself)."""
         cfg, inputs = self._loss_inputs(batch, loss_config)
-        with torch.autocast(
-            inputs.rewards_B_L.device.type, torch.bfloat16, enabled=cfg.precision == "bfloat16"
-        ):
-            wm_loss, _, metrics = self._world_model_losses(
-                *inputs, cfg, self.generator(inputs.rewards_B_L.device)
-            )
+        with _precision(cfg, inputs.rewards_B_L.device):
+            generator = self.generator(inputs.rewards_B_L.device)
+            wm_loss, _, metrics = self._world_model_losses(inputs, cfg, generator)
         return wm_loss, {key: value.detach() for key, value in metrics.items()}
 
     def _loss_inputs(
@@ -356,19 +356,11 @@ class DreamerV2Model(nn.Module):
         return cfg, _LossInputs(rewards_B_L, obs, prev_actions_B_L, is_first_B_L, is_terminated_B_L)
 
     def _losses(
-        self,
-        rewards_B_L: torch.Tensor,
-        obs: dict[str, torch.Tensor],
-        prev_actions_B_L: torch.Tensor,
-        is_first_B_L: torch.Tensor,
-        is_terminated_B_L: torch.Tensor,
-        cfg: DreamerV2LossConfig,
+        self, batch: _LossInputs, cfg: DreamerV2LossConfig
     ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
         """:meth:`compute_losses` on validated float inputs (inside the precision context)."""
-        generator = self.generator(rewards_B_L.device)
-        wm_loss, post, metrics = self._world_model_losses(
-            rewards_B_L, obs, prev_actions_B_L, is_first_B_L, is_terminated_B_L, cfg, generator
-        )
+        generator = self.generator(batch.rewards_B_L.device)
+        wm_loss, post, metrics = self._world_model_losses(batch, cfg, generator)
 
         # Behaviour learning in imagination (official ActorCritic.train).
         start = {
@@ -376,24 +368,18 @@ class DreamerV2Model(nn.Module):
             "z": post["z_flat"].detach().flatten(0, 1),
         }
         actor_loss, critic_loss, behaviour_metrics = self._behaviour_losses(
-            start, is_terminated_B_L.flatten(), cfg, generator
+            start, batch.is_terminated_B_L.flatten(), cfg, generator
         )
         metrics.update(behaviour_metrics)
         losses = {"world_model": wm_loss, "actor": actor_loss, "critic": critic_loss}
         return losses, {key: value.detach() for key, value in metrics.items()}
 
     def _world_model_losses(
-        self,
-        rewards_B_L: torch.Tensor,
-        obs: dict[str, torch.Tensor],
-        prev_actions_B_L: torch.Tensor,
-        is_first_B_L: torch.Tensor,
-        is_terminated_B_L: torch.Tensor,
-        cfg: DreamerV2LossConfig,
-        generator: torch.Generator,
+        self, batch: _LossInputs, cfg: DreamerV2LossConfig, generator: torch.Generator
     ) -> tuple[torch.Tensor, dict[str, torch.Tensor], dict[str, torch.Tensor]]:
         """The world-model loss (paper eq. 2 / official ``WorldModel.loss``), the posterior it
         observed and its metrics."""
+        rewards_B_L, obs, prev_actions_B_L, is_first_B_L, is_terminated_B_L = batch
         scales = cfg.loss_scales
         wm = self.world_model
         inputs = wm.preprocess(obs, prev_actions_B_L, is_first_B_L)
