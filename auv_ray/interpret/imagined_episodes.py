@@ -61,16 +61,14 @@ def load_world_model(module_path: Path):
 @dataclass
 class EpisodeWindow:
     """The real steps of one episode window: observations [T, ...] (a dict, or a flat vector
-    [T, D]), the actions taken [T, A], the rewards that followed them [T] and whether the window
-    ends the episode by termination, and, for image observations, the env's obstacle label maps
-    and nothing-there frames of the same steps."""
+    [T, D]), the actions taken [T, A], the rewards that followed them [T] and, for image
+    observations, the env's obstacle label maps and nothing-there frames of the same steps."""
 
     obs: dict[str, np.ndarray] | np.ndarray
     actions: np.ndarray
     labels: np.ndarray | None = None
     empty_images: np.ndarray | None = None
     rewards: np.ndarray | None = None
-    terminated: bool = False
 
 
 class _ImageExtras:
@@ -118,7 +116,6 @@ def record_window(env, next_action, seed: int, n_steps: int, extras: bool = True
         _ImageExtras(env) if extras and isinstance(obs, dict) and "image" in obs else None
     )
     observations, actions, rewards, labels, empty_images = [], [], [], [], []
-    terminated = False
     for _ in range(n_steps):
         observations.append(obs)
         if image_extras is not None:
@@ -142,7 +139,6 @@ def record_window(env, next_action, seed: int, n_steps: int, extras: bool = True
         labels=np.stack(labels) if labels else None,
         empty_images=np.stack(empty_images) if empty_images else None,
         rewards=np.asarray(rewards, dtype=np.float32),
-        terminated=bool(terminated),
     )
 
 
