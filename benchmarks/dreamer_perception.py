@@ -101,12 +101,12 @@ def driven_windows(env, seeds, n_steps: int, noise: float, extras: bool):
     from auv_ray.interpret.scripted_drivers import follow
 
     windows = []
-    probe = EnvProbe(env)
+    env_probe = EnvProbe(env)
     for seed in seeds:
         rng = np.random.default_rng(seed)
 
         def next_action(obs, info, rng=rng) -> np.ndarray:
-            velocity, lookahead, reading = probe.reward_inputs()
+            velocity, lookahead, reading = env_probe.reward_inputs()
             action = follow(info["state"], velocity, lookahead, reading, 0)
             return np.clip(action + noise * rng.standard_normal(2), -1.0, 1.0).astype(np.float32)
 

@@ -239,17 +239,21 @@ def pendulum_peers() -> str:
     return _table([*header, "first above −400 [env steps]", "wall [min]"], out)
 
 
+def _markdown_as_is(path: Path, *first_headers: str) -> str:
+    """The Markdown table in ``path`` whose header starts with ``first_headers``, as it is."""
+    rows = _markdown_table(path, *first_headers)
+    return _table(rows[0].keys(), (r.values() for r in rows))
+
+
 def dreamer_perception() -> str:
     """``benchmarks/dreamer_perception.py --summarize``: each arm's world model at its last row."""
-    rows = _markdown_table(RESULTS / "dreamer_perception" / "summary.md", "arm", "seed")
-    return _table(rows[0].keys(), (r.values() for r in rows))
+    return _markdown_as_is(RESULTS / "dreamer_perception" / "summary.md", "arm", "seed")
 
 
 def image_latent32() -> str:
     """``benchmarks/compare_curves.py`` on the two image arms: pooled success per group and step."""
     path = RESULTS / "image_latent32" / "comparison.md"
-    rows = _markdown_table(path, "group", "env steps", "seeds")
-    return _table(rows[0].keys(), (r.values() for r in rows))
+    return _markdown_as_is(path, "group", "env steps", "seeds")
 
 
 def _comparison() -> list[dict[str, str]]:
